@@ -1,0 +1,7 @@
+# coweld_firmware_core: the controller (executive, state machine, control pipeline, CANopen,
+# F/T driver, comms). coweld-fw is its program; the host links the core to simulate in-process.
+coweld_component(coweld_firmware_core firmware coweld_common)
+if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/main.cpp")
+  add_executable(coweld-fw main.cpp)
+  target_link_libraries(coweld-fw PRIVATE coweld_firmware_core coweld_board_sim coweld_board_linux coweld_warnings)
+endif()

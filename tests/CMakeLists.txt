@@ -1,0 +1,20 @@
+# One GoogleTest executable per tests/unit/test_*.cpp, each linked to every component, and
+# its tests registered with ctest by gtest_discover_tests. Benchmarks live in tests/bench.
+find_package(GTest REQUIRED)
+include(GoogleTest)
+# Orocos KDL is an independent reference (FK, IK) for the kinematics tests and benchmarks.
+pkg_check_modules(KDL_PC REQUIRED IMPORTED_TARGET orocos-kdl)
+
+file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp")
+foreach(src IN LISTS test_sources)
+  get_filename_component(name "${src}" NAME_WE)
+  add_executable(${name} "${src}")
+  target_link_libraries(${name} PRIVATE coweld_host GTest::gtest GTest::gtest_main GTest::gmock PkgConfig::KDL_PC coweld_warnings)
+  target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  target_compile_definitions(${name} PRIVATE COWELD_BIN_DIR="$<TARGET_FILE_DIR:coweld>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+
+if(COWELD_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
