@@ -1,4 +1,9 @@
-// coweld: the host command-line tool. Each command group lives in host/cli/<group>.cpp.
+// coweld: the host command-line tool. Each command group lives in host/cli/<group>_commands.cpp
+// and registers itself here. Errors: a message on stderr, exit 2 for bad arguments or input,
+// 1 for a failure of the work itself (an infeasible plan, a failed check).
+#include "host/cli/cli_util.hpp"
+
+
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -7,6 +12,17 @@ int main(int argc, char** argv) {
   CLI::App app{"coweld: plan, check, upload and monitor cooperative multi-robot welding jobs"};
   app.set_version_flag("--version", "coweld 0.1.0");
   app.require_subcommand(1);
-  CLI11_PARSE(app, argc, argv);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e);
+  } catch (const coweld::cli::UsageError& e) {
+    std::cerr << "coweld: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "coweld: " << e.what() << "\n";
+    return 1;
+  }
   return 0;
 }
