@@ -2,7 +2,7 @@
 // and registers itself here. Errors: a message on stderr, exit 2 for bad arguments or input,
 // 1 for a failure of the work itself (an infeasible plan, a failed check).
 #include "host/cli/cli_util.hpp"
-
+#include "host/cli/kin_commands.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -12,7 +12,7 @@ int main(int argc, char** argv) {
   CLI::App app{"coweld: plan, check, upload and monitor cooperative multi-robot welding jobs"};
   app.set_version_flag("--version", "coweld 0.1.0");
   app.require_subcommand(1);
-
+  coweld::cli::add_kin_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
