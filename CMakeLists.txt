@@ -19,11 +19,12 @@ set_property(CACHE COWELD_SANITIZE PROPERTY STRINGS "" address thread)
 option(COWELD_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(COWELD_BUILD_BENCH "Build the Google Benchmark targets" ON)
 
-# Warnings for our own targets only (never for the Debian headers).
+# Warnings for our own targets only (never for the Debian headers). No -Wnull-dereference:
+# GCC 12 at -O3 reports false positives inside Eigen's vectorised stores into std::vector.
 add_library(coweld_warnings INTERFACE)
 target_compile_options(coweld_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
   -Wnon-virtual-dtor -Wold-style-cast -Wcast-align -Wunused -Woverloaded-virtual
-  -Wnull-dereference -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
+  -Wdouble-promotion -Wformat=2 -Wimplicit-fallthrough)
 if(COWELD_WERROR)
   target_compile_options(coweld_warnings INTERFACE -Werror)
 endif()
@@ -45,6 +46,7 @@ find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZLIB_PC REQUIRED IMPORTED_TARGET zlib)
+pkg_check_modules(SODIUM_PC REQUIRED IMPORTED_TARGET libsodium)
 
 # coweld_component(NAME DIR [DEPS...]): a static library from every .cpp below DIR except
 # the files named main.cpp (those are programs). New files are picked up on the next build

@@ -3,6 +3,7 @@
 // 1 for a failure of the work itself (an infeasible plan, a failed check).
 #include "host/cli/cli_util.hpp"
 #include "host/cli/kin_commands.hpp"
+#include "host/cli/plan_commands.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -13,10 +14,12 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "coweld 0.1.0");
   app.require_subcommand(1);
   coweld::cli::add_kin_commands(app);
+  coweld::cli::add_plan_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;  // CLI11 parse errors are bad arguments
   } catch (const coweld::cli::UsageError& e) {
     std::cerr << "coweld: " << e.what() << "\n";
     return 2;

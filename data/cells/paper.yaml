@@ -71,9 +71,13 @@ process:
   work_angle_deg: 0
   travel_angle_deg: 10
   standoff: 0.015                # 15 mm contact tip to work distance (ASSUMED)
-  # The paper's yaw = theta: the object turns once about the vertical per revolution and the
-  # torch keeps one orientation. The alternative is min-rotation.
-  orientation: fixed-travel
+  # min-rotation: the object only tilts (no spin about the vertical), the torch turns about its
+  # own axis to follow the seam. The paper's yaw = theta (fixed-travel) turns the object once
+  # about the vertical per revolution, so both grippers would have to orbit the object: with
+  # this reconstructed layout that is feasible at 8 of 216 positions of a 6x6x6 lattice over
+  # the search box (robot1 runs out of J5 range; measured with the placement objective), and
+  # the dense trajectory fails even there. min-rotation: 46 of 216, and the GA finds a plan.
+  orientation: min-rotation
   position_mode: origin-fixed    # the paper's Eq. 5 (x = y = z = 0 in the object trajectory)
   time_law: constant-travel-speed  # SPEC default; the paper's law is uniform-theta
   max_travel_acceleration_mm_s2: 20   # smooth start and stop (ASSUMED; reaches 5 mm/s in 0.25 s)

@@ -1,0 +1,216 @@
+#include "host/cli/plan_commands.hpp"
+
+#include "common/cell_file.hpp"
+#include "common/data_paths.hpp"
+#include "common/job_format.hpp"
+#include "host/cli/cli_util.hpp"
+#include "host/cli/progress.hpp"
+#include "host/plan/planner.hpp"
+
+#include <sodium.h>
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <iterator>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+namespace coweld::cli {
+namespace {
+
+struct PlanOpts {
+  std::string cell;
+  std::string output;
+  std::uint64_t seed = 0;
+  bool seed_given = false;
+  int grid = 0;
+  std::vector<double> position;
+  bool json = false;
+  bool quiet = false;
+};
+
+std::array<std::uint8_t, kJobDigestSize> file_digest(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::array<std::uint8_t, kJobDigestSize> d{};
+  static_assert(kJobDigestSize == crypto_hash_sha256_BYTES);
+  crypto_hash_sha256(d.data(), reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
+  return d;
+}
+
+std::string hex(std::span<const std::uint8_t> b) {
+  std::ostringstream s;
+  for (const auto x : b) s << std::hex << std::setw(2) << std::setfill('0') << static_cast<int>(x);
+  return s.str();
+}
+
+void run_plan(const PlanOpts& o) {
+  if (sodium_init() < 0) throw std::runtime_error("libsodium failed to initialise");
+  const auto cell_path = resolve_cell_file(o.cell);
+  const CellModel cell = load_cell_file(cell_path);
+  plan::PlanOptions po;
+  if (o.seed_given) po.seed = o.seed;
+  po.grid = o.grid;
+  if (!o.position.empty()) {
+    require_finite("--position", o.position, 3);
+    po.position = Vec3(o.position[0], o.position[1], o.position[2]);
+  }
+  if (!o.quiet && !o.position.size()) po.progress = make_progress(o.grid > 0 ? "grid" : "GA");
+  plan::PlanReport rep;
+  Job job;
+  try {
+    job = plan::plan_job(cell, po, rep);
+  } catch (const plan::PlanError& e) {
+    if (o.json) {
+      const auto& f = e.failure;
+      nlohmann::json j = {{"feasible", false}, {"robot", f.robot}, {"phase", f.phase}, {"sample", f.sample},
+                          {"joint", f.joint >= 0 ? nlohmann::json(f.joint + 1) : nlohmann::json(nullptr)},
+                          {"constraint", f.constraint}, {"message", f.message()}};
+      std::cout << j.dump() << "\n";
+    }
+    throw;
+  }
+  job.header.cell_digest = file_digest(cell_path);
+  write_job_file(o.output, job);
+  if (o.json) {
+    nlohmann::json phases = nlohmann::json::object();
+    for (const auto& p : rep.phases) phases[p.name] = {p.first, p.last};
+    const nlohmann::json j = {{"feasible", true},
+                              {"initial_position", json_vec(rep.initial_position)},
+                              {"objective", rep.objective},
+                              {"datbdmm", rep.datbdmm},
+                              {"fm", rep.fm},
+                              {"gje", rep.gje},
+                              {"evaluations", rep.evaluations},
+                              {"samples", rep.samples},
+                              {"duration_s", rep.duration},
+                              {"weld_duration_s", rep.weld_duration},
+                              {"speed_stretch", rep.speed_stretch},
+                              {"phases", phases},
+                              {"job", o.output}};
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << "cell          " << cell.name << " (" << cell_path.string() << ")\n"
+            << "initial pos.  " << fixed(rep.initial_position.x(), 4) << " " << fixed(rep.initial_position.y(), 4)
+            << " " << fixed(rep.initial_position.z(), 4) << " m  (frame o in w)\n"
+            << "objective     " << rep.objective << "  (DATBDMM " << rep.datbdmm << " m^2, FM " << rep.fm
+            << ", GJE " << rep.gje << " rad^2)\n"
+            << "evaluations   " << rep.evaluations << "\n"
+            << "samples       " << rep.samples << " at " << job.header.period * 1e3 << " ms: " << fixed(rep.duration, 2)
+            << " s home to home, " << fixed(rep.weld_duration, 2) << " s welding";
+  if (rep.speed_stretch > 1.0) std::cout << " (travel slowed by " << fixed(rep.speed_stretch, 3) << "x for the joint limits)";
+  std::cout << "\nphases       ";
+  for (const auto& p : rep.phases) std::cout << " " << p.name << " " << p.first << "-" << p.last;
+  std::cout << "\njob           " << o.output << "\n";
+}
+
+void run_info(const std::string& path, bool json) {
+  const Job job = read_job_file(path);
+  const std::size_t n = job.samples.size();
+  const double duration = n > 0 ? job.samples.back().t - job.samples.front().t : 0.0;
+  if (json) {
+    nlohmann::json robots = nlohmann::json::array();
+    for (const auto& r : job.robots) {
+      robots.push_back({{"name", r.name}, {"role", to_string(r.role)}, {"model", r.model},
+                        {"base_position", json_vec(r.base.position)}});
+    }
+    nlohmann::json events = nlohmann::json::array();
+    for (const auto& e : job.events) {
+      events.push_back({{"sample", e.sample}, {"kind", to_string(e.kind)},
+                        {"robot", e.robot == kJobNoRobot ? nlohmann::json(nullptr) : nlohmann::json(job.robots[e.robot].name)}});
+    }
+    const nlohmann::json j = {{"cell", job.header.cell_name}, {"cell_sha256", hex(job.header.cell_digest)},
+                              {"created_by", job.header.created_by}, {"period_s", job.header.period},
+                              {"seed", job.header.planner_seed}, {"samples", n}, {"duration_s", duration},
+                              {"controller", to_string(job.control.mode)}, {"object_mass_kg", job.object.mass},
+                              {"robots", robots}, {"events", events}};
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << "job        " << path << "\n"
+            << "cell       " << job.header.cell_name << "  sha256 " << hex(job.header.cell_digest) << "\n"
+            << "created by " << job.header.created_by << ", seed " << job.header.planner_seed << "\n"
+            << "samples    " << n << " at " << job.header.period * 1e3 << " ms, " << fixed(duration, 3) << " s\n"
+            << "controller " << to_string(job.control.mode) << ", object " << fixed(job.object.mass, 4) << " kg\n"
+            << "robots\n";
+  for (const auto& r : job.robots) {
+    std::cout << "  " << std::left << std::setw(8) << r.name << std::setw(10) << to_string(r.role) << r.model
+              << "  base " << fixed(r.base.position.x(), 3) << " " << fixed(r.base.position.y(), 3) << " "
+              << fixed(r.base.position.z(), 3) << "\n";
+  }
+  std::cout << "events\n";
+  for (const auto& e : job.events) {
+    std::cout << "  sample " << std::setw(6) << e.sample << "  t " << fixed(job.samples[e.sample].t, 3) << " s  "
+              << to_string(e.kind);
+    if (e.robot != kJobNoRobot) std::cout << " " << job.robots[e.robot].name;
+    std::cout << "\n";
+  }
+}
+
+void run_dump(const std::string& path, const std::string& csv) {
+  const Job job = read_job_file(path);
+  std::ofstream out(csv);
+  if (!out) throw std::runtime_error("cannot write " + csv);
+  out << std::setprecision(std::numeric_limits<double>::max_digits10);
+  out << "t,theta,obj_x,obj_y,obj_z,obj_qw,obj_qx,obj_qy,obj_qz";
+  for (const auto& r : job.robots)
+    for (int i = 1; i <= 6; ++i) out << "," << r.name << "_q" << i;
+  out << ",torch_x,torch_y,torch_z\n";
+  std::size_t welder = job.robots.size();
+  for (std::size_t r = 0; r < job.robots.size(); ++r)
+    if (job.robots[r].role == JobRole::welding) {
+      welder = r;
+      break;
+    }
+  for (const auto& s : job.samples) {
+    out << s.t << ",";
+    if (std::isfinite(s.theta)) out << s.theta;
+    else out << "nan";
+    const auto& p = s.object.pose;
+    out << "," << p.position.x() << "," << p.position.y() << "," << p.position.z() << "," << p.rotation.w() << ","
+        << p.rotation.x() << "," << p.rotation.y() << "," << p.rotation.z();
+    for (const auto& rs : s.robots)
+      for (int i = 0; i < 6; ++i) out << "," << rs.q[i];
+    Vec3 torch = Vec3::Constant(std::numeric_limits<double>::quiet_NaN());
+    if (welder < job.robots.size()) torch = to_pose(job.robots[welder].base) * s.robots[welder].tool.position;
+    out << "," << torch.x() << "," << torch.y() << "," << torch.z() << "\n";
+  }
+  if (!out) throw std::runtime_error("error writing " + csv);
+}
+
+}  // namespace
+
+void add_plan_commands(CLI::App& app) {
+  auto po = std::make_shared<PlanOpts>();
+  CLI::App* plan = app.add_subcommand("plan", "Plan a cell's weld job (GA search of the initial position, trajectories, IK)");
+  plan->add_option("cell", po->cell, "Cell name (data/cells/NAME.yaml) or cell file")->required();
+  plan->add_option("-o,--output", po->output, "Job file to write")->required();
+  plan->add_option("--seed", po->seed, "GA seed (default: the cell's)")->each([po](const std::string&) { po->seed_given = true; });
+  plan->add_option("--grid", po->grid, "Brute-force grid of N^3 positions instead of the GA (cross-check)")
+      ->check(CLI::Range(2, 101));
+  plan->add_option("--position", po->position, "Skip the search: plan at this initial position x,y,z (m)")->delimiter(',');
+  plan->add_flag("--json", po->json, "Print the result as JSON");
+  plan->add_flag("-q,--quiet", po->quiet, "No progress output");
+  plan->callback([po] { run_plan(*po); });
+
+  auto path = std::make_shared<std::string>();
+  auto csv = std::make_shared<std::string>();
+  auto json = std::make_shared<bool>(false);
+  CLI::App* job = app.add_subcommand("job", "Inspect a job file");
+  job->require_subcommand(1);
+  CLI::App* info = job->add_subcommand("info", "Header, robots and events of a job");
+  info->add_option("job", *path, "Job file")->required();
+  info->add_flag("--json", *json, "Print as JSON");
+  info->callback([path, json] { run_info(*path, *json); });
+  CLI::App* dump = job->add_subcommand("dump", "Every sample as CSV");
+  dump->add_option("job", *path, "Job file")->required();
+  dump->add_option("--csv", *csv, "CSV file to write")->required();
+  dump->callback([path, csv] { run_dump(*path, *csv); });
+}
+
+}  // namespace coweld::cli

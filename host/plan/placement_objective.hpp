@@ -1,0 +1,74 @@
+#pragma once
+// The objective of the initial-welding-position search (paper Eq. 1, 2; SPEC section 3,
+// step 1), f(p) = (k_dm DATBDMM_n + k_fm FM) / (k_gje GJE_n), for the position p of frame o.
+//
+// Each evaluation samples the weld at `evaluation_samples` values of theta spread over the
+// cell's segments (pure kinematics, no time law), solves every robot's IK along them with one
+// branch (joint_tracker.hpp) and scores:
+// - DATBDMM: (u^T J_vc u)^-1 of the transfer robots at the object's centre of mass, u the
+//   unit direction in which the centre moves at that theta; where it barely moves (its speed
+//   below 1 mm per rad of theta) the worst direction 1/lambda_max(J_vc). Aggregated over the
+//   samples by the cell's choice (min: the weakest point decides; or mean). m^2/rad^2 per arm.
+// - FM: the fraction of the a x b grid of torch rotations (alpha about the torch y axis, beta
+//   about its z axis) at every fourth seam sample for which the welding robot has an IK
+//   solution within its limits. Already dimensionless in [0, 1].
+// - GJE: sum over robots and samples of sum_i w_i (q_i(k) - q_i(k-1))^2 (rad^2).
+// Normalisation: DATBDMM and GJE are divided by their values at a reference position: the
+// centre of the search box, or when that is infeasible the first feasible node (in x, y, z
+// order) of a 5 x 5 x 5 lattice over the box. It is computed once, so the GA and the grid
+// see exactly the same function. An infeasible p (a robot without IK on one branch along the
+// whole weld, or within the singularity margins) scores 0.
+
+#include "common/cell_model.hpp"
+#include "host/plan/joint_tracker.hpp"
+#include "host/plan/seam.hpp"
+
+#include <string>
+#include <vector>
+
+namespace coweld::plan {
+
+struct PlacementScore {
+  bool feasible = false;
+  double objective = 0.0;
+  double datbdmm = 0.0;  ///< raw (m^2/rad^2)
+  double fm = 0.0;
+  double gje = 0.0;      ///< raw (rad^2)
+  // When infeasible: which robot, which evaluation sample, why.
+  std::string robot;
+  int sample = -1;
+  int joint = -1;
+  std::string reason;
+};
+
+class PlacementObjective {
+ public:
+  /// Finds the reference position; throws std::runtime_error naming the box and the reason at
+  /// its centre when no lattice node is feasible.
+  explicit PlacementObjective(const CellModel& cell);
+
+  /// Raw terms and the normalised objective at p.
+  PlacementScore score(const Vec3& p) const;
+  double operator()(const Vec3& p) const { return score(p).objective; }
+
+  const Vec3& reference() const noexcept { return reference_; }
+  double datbdmm_reference() const noexcept { return datbdmm_ref_; }
+  double gje_reference() const noexcept { return gje_ref_; }
+
+ private:
+  PlacementScore raw(const Vec3& p) const;
+
+  const CellModel& cell_;
+  Seam seam_;
+  std::vector<double> thetas_;
+  TrackOptions track_;
+  Vec3 reference_ = Vec3::Zero();
+  double datbdmm_ref_ = 1.0;
+  double gje_ref_ = 1.0;
+};
+
+/// Singularity margins from the cell's single margin angle: the wrist and elbow get the angle,
+/// the shoulder 0.05 m.
+SingularityMargins cell_margins(const CellModel& cell);
+
+}  // namespace coweld::plan

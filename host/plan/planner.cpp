@@ -1,0 +1,361 @@
+#include "host/plan/planner.hpp"
+
+#include "common/opw_kinematics.hpp"
+#include "common/workpiece.hpp"
+#include "host/plan/cell_motion.hpp"
+#include "host/plan/joint_tracker.hpp"
+#include "host/plan/object_trajectory.hpp"
+#include "host/plan/placement_objective.hpp"
+#include "host/plan/time_law.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace coweld::plan {
+
+std::string PlanFailure::message() const {
+  std::string m = "infeasible plan: " + robot;
+  if (!phase.empty()) m += ", " + phase;
+  if (sample >= 0) m += " sample " + std::to_string(sample);
+  if (joint >= 0) m += ", joint " + std::to_string(joint + 1);
+  m += ": " + constraint;
+  return m;
+}
+
+namespace {
+
+// Fractions of the joint limits used by the moves around the weld (approach, retreat).
+constexpr double kMoveSpeedFraction = 0.5;
+constexpr double kApproachDistanceTransfer = 0.10;  // m, straight approach of the grippers
+constexpr double kApproachDistanceTorch = 0.05;     // m, of the torch
+constexpr SCurveLimits kLineLimits{0.05, 0.25, 2.5};  // straight approach/retreat, m/s...
+constexpr double kSettleTime = 0.5;                 // s, hold after the grasp ramp
+constexpr int kMaxStretches = 12;
+constexpr double kStretchStep = 1.25;
+
+// A synchronised joint-space S-curve from a to b, samples at dt after a (b included).
+std::vector<Joints> joint_move(const RobotModel& m, const Joints& a, const Joints& b, double dt) {
+  const Joints d = b - a;
+  const double dmax = d.cwiseAbs().maxCoeff();
+  if (dmax < 1e-12) return {};
+  double v = std::numeric_limits<double>::infinity(), acc = v;
+  for (int j = 0; j < kAxes; ++j) {
+    if (std::abs(d[j]) < 1e-12) continue;
+    v = std::min(v, kMoveSpeedFraction * m.limits.max_velocity[j] / std::abs(d[j]));
+    acc = std::min(acc, kMoveSpeedFraction * m.limits.max_acceleration[j] / std::abs(d[j]));
+  }
+  SCurve law(1.0, {v, acc, 10.0 * acc});
+  const double T = std::ceil(law.duration() / dt - 1e-9) * dt;
+  law = law.stretched(T);
+  std::vector<Joints> out;
+  const long n = std::lround(T / dt);
+  for (long k = 1; k <= n; ++k) out.push_back(a + law.at(static_cast<double>(k) * dt).s * d);
+  out.back() = b;
+  return out;
+}
+
+// Straight-line tool targets from a to b (orientation of a), samples at dt after a.
+std::vector<Pose> line_targets(const Pose& a, const Pose& b, double dt) {
+  const Vec3 d = b.translation() - a.translation();
+  const double len = d.norm();
+  if (len < 1e-12) return {};
+  SCurve law(len, kLineLimits);
+  const double T = std::ceil(law.duration() / dt - 1e-9) * dt;
+  law = law.stretched(T);
+  std::vector<Pose> out;
+  const long n = std::lround(T / dt);
+  for (long k = 1; k <= n; ++k) {
+    Pose p = a;
+    p.translation() = a.translation() + d * (law.at(static_cast<double>(k) * dt).s / len);
+    out.push_back(p);
+  }
+  out.back().translation() = b.translation();
+  return out;
+}
+
+struct Timeline {
+  std::vector<std::vector<Joints>> q;  // per robot, per sample
+  std::vector<ObjectSample> object;    // per sample
+  std::vector<PhaseRange> phases;
+};
+
+void hold_until(std::vector<Joints>& q, std::size_t n) {
+  while (q.size() < n) q.push_back(q.back());
+}
+
+void add_object_hold(Timeline& tl, const ObjectSample& at, std::size_t n) {
+  ObjectSample s = at;
+  s.welding = false;
+  s.segment = -1;
+  s.state.theta = std::numeric_limits<double>::quiet_NaN();
+  s.state.dtheta = s.state.ddtheta = 0.0;
+  s.state.lin_vel = s.state.ang_vel = s.state.lin_acc = s.state.ang_acc = Vec3::Zero();
+  while (tl.object.size() < n) tl.object.push_back(s);
+}
+
+double approach_distance(const CellRobot& r) {
+  return r.role == RobotRole::transfer ? kApproachDistanceTransfer : kApproachDistanceTorch;
+}
+
+// Straight move along the tool's -z from `at` (solution q_at) by `dist`: joint samples from the
+// backed-off pose to `at` (approach order). Throws PlanError on an IK failure.
+std::vector<Joints> straight_approach(const CellRobot& r, const Pose& at, const Joints& q_at, double dist,
+                                      double dt, const SingularityMargins& margins, const char* phase) {
+  const Pose back = at * translation(Vec3(0.0, 0.0, -dist));
+  std::vector<Pose> targets{at};
+  for (const Pose& p : line_targets(at, back, dt)) targets.push_back(p);
+  TrackOptions o;
+  o.margins = margins;
+  o.dt = dt;
+  o.max_starts = 1;
+  // Start exactly from the weld's own solution: track from q_at outwards.
+  std::vector<Joints> q{q_at};
+  Joints prev = q_at;
+  for (std::size_t k = 1; k < targets.size(); ++k) {
+    Joints next;
+    if (!ik_nearest_same_branch(r.model, targets[k], prev, next)) {
+      throw PlanError({r.name, phase, static_cast<int>(k), -1, "no IK solution on the weld's branch for the straight move along the tool axis"});
+    }
+    q.push_back(next);
+    prev = next;
+  }
+  std::reverse(q.begin(), q.end());
+  return q;  // backed-off pose first, q_at last
+}
+
+}  // namespace
+
+Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
+  rep = PlanReport{};
+  const double dt = cell.planner.controller_period;
+  const std::size_t nr = cell.robots.size();
+  const Seam seam = cell_seam(cell);
+  const SingularityMargins margins = cell_margins(cell);
+
+  // 1. Initial welding position.
+  Vec3 p;
+  {
+    const PlacementObjective objective(cell);
+    if (opt.position) {
+      p = *opt.position;
+      rep.evaluations = 1;
+    } else {
+      SearchBox box{cell.planner.box.min, cell.planner.box.max};
+      SearchResult sr;
+      if (opt.grid > 0) {
+        sr = grid_search(objective, box, opt.grid, opt.progress);
+      } else {
+        GaOptions ga;
+        ga.population = cell.planner.ga.population;
+        ga.generations = cell.planner.ga.generations;
+        ga.crossover_rate = cell.planner.ga.crossover;
+        ga.mutation_rate = cell.planner.ga.mutation;
+        ga.seed = opt.seed.value_or(cell.planner.ga.seed);
+        sr = genetic_search(objective, box, ga, opt.progress);
+      }
+      p = sr.best;
+      rep.evaluations = sr.evaluations;
+      rep.search_curve = sr.best_per_generation;
+    }
+    const PlacementScore sc = objective.score(p);
+    rep.initial_position = p;
+    rep.objective = sc.objective;
+    rep.datbdmm = sc.datbdmm;
+    rep.fm = sc.fm;
+    rep.gje = sc.gje;
+    if (!sc.feasible) {
+      PlanFailure f{sc.robot, "initial position search", sc.sample, sc.joint, sc.reason};
+      rep.failure = f;
+      throw PlanError(f);
+    }
+  }
+
+  // 2-3. Weld: object trajectory and joint trajectories; slow down until the joints keep up.
+  WeldTrajectory weld;
+  std::vector<std::vector<Joints>> weld_q(nr);
+  double stretch = 1.0;
+  for (int attempt = 0;; ++attempt) {
+    WeldMotionParams mp = weld_motion_params(cell, seam, p);
+    mp.limits.v_max /= stretch;
+    mp.limits.a_max /= stretch * stretch;
+    mp.limits.j_max /= stretch * stretch * stretch;
+    const WeldMotion motion(seam, mp);
+    weld = plan_weld(motion, cell_segments(cell), RepositionLimits{});
+    std::optional<PlanFailure> speed_failure;
+    for (std::size_t r = 0; r < nr && !speed_failure; ++r) {
+      const CellRobot& robot = cell.robots[r];
+      std::vector<Pose> targets(weld.samples.size());
+      for (std::size_t k = 0; k < targets.size(); ++k) targets[k] = robot_target(cell, r, weld.samples[k].state);
+      TrackOptions o;
+      o.margins = margins;
+      o.dt = dt;
+      TrackResult tr = track_ik(robot.model, targets, robot.home, o);
+      if (!tr.ok) {
+        PlanFailure f{robot.name, "weld", tr.fail_sample, tr.fail_joint, tr.reason};
+        if (tr.reason == "joint speed limit") {
+          speed_failure = f;
+          break;
+        }
+        rep.failure = f;
+        throw PlanError(f);
+      }
+      // Joint accelerations by second differences.
+      for (std::size_t k = 1; k + 1 < tr.q.size() && !speed_failure; ++k) {
+        const Joints a = (tr.q[k + 1] - 2.0 * tr.q[k] + tr.q[k - 1]) / (dt * dt);
+        for (int j = 0; j < kAxes; ++j) {
+          if (std::abs(a[j]) > robot.model.limits.max_acceleration[j]) {
+            speed_failure = PlanFailure{robot.name, "weld", static_cast<int>(k), j, "joint acceleration limit"};
+            break;
+          }
+        }
+      }
+      weld_q[r] = std::move(tr.q);
+    }
+    if (!speed_failure) break;
+    if (attempt + 1 >= kMaxStretches) {
+      speed_failure->constraint += " (still exceeded with the travel speed divided by " + std::to_string(stretch) + ")";
+      rep.failure = speed_failure;
+      throw PlanError(*speed_failure);
+    }
+    stretch *= kStretchStep;
+  }
+  rep.speed_stretch = stretch;
+
+  // 4. Phases around the weld.
+  Timeline tl;
+  tl.q.resize(nr);
+  const ObjectSample& first = weld.samples.front();
+  const ObjectSample& last = weld.samples.back();
+  // Approach.
+  std::size_t approach_len = 1;
+  for (std::size_t r = 0; r < nr; ++r) {
+    const CellRobot& robot = cell.robots[r];
+    const Pose at = robot_target(cell, r, first.state);
+    std::vector<Joints> line = straight_approach(robot, at, weld_q[r].front(), approach_distance(robot), dt, margins, "approach");
+    std::vector<Joints>& q = tl.q[r];
+    q.push_back(robot.home);
+    for (const Joints& j : joint_move(robot.model, robot.home, line.front(), dt)) q.push_back(j);
+    q.insert(q.end(), line.begin() + 1, line.end());
+    approach_len = std::max(approach_len, q.size());
+  }
+  for (auto& q : tl.q) hold_until(q, approach_len);
+  add_object_hold(tl, first, approach_len);
+  tl.phases.push_back({"approach", 0, approach_len - 1});
+  // Grasp: hold while the internal force ramps up and settles.
+  const auto hold_samples = static_cast<std::size_t>(std::lround((cell.control.internal_ramp_time + kSettleTime) / dt));
+  const std::size_t grasp_end = approach_len + hold_samples;
+  for (auto& q : tl.q) hold_until(q, grasp_end);
+  add_object_hold(tl, first, grasp_end);
+  tl.phases.push_back({"grasp", approach_len, grasp_end - 1});
+  // Weld.
+  const std::size_t weld_begin = grasp_end;
+  for (std::size_t r = 0; r < nr; ++r) tl.q[r].insert(tl.q[r].end(), weld_q[r].begin(), weld_q[r].end());
+  tl.object.insert(tl.object.end(), weld.samples.begin(), weld.samples.end());
+  const std::size_t weld_end = tl.object.size();
+  tl.phases.push_back({"weld", weld_begin, weld_end - 1});
+  // Release: ramp the internal force down, hold, then open.
+  const std::size_t release_end = weld_end + hold_samples;
+  for (auto& q : tl.q) hold_until(q, release_end);
+  add_object_hold(tl, last, release_end);
+  tl.phases.push_back({"release", weld_end, release_end - 1});
+  // Retreat.
+  std::size_t retreat_end = release_end;
+  for (std::size_t r = 0; r < nr; ++r) {
+    const CellRobot& robot = cell.robots[r];
+    const Pose at = robot_target(cell, r, last.state);
+    std::vector<Joints> line = straight_approach(robot, at, weld_q[r].back(), approach_distance(robot), dt, margins, "retreat");
+    std::reverse(line.begin(), line.end());  // from the weld end outwards
+    std::vector<Joints>& q = tl.q[r];
+    q.insert(q.end(), line.begin() + 1, line.end());
+    for (const Joints& j : joint_move(robot.model, line.back(), robot.home, dt)) q.push_back(j);
+    retreat_end = std::max(retreat_end, q.size());
+  }
+  for (auto& q : tl.q) hold_until(q, retreat_end + 1);
+  add_object_hold(tl, last, retreat_end + 1);
+  tl.phases.push_back({"retreat", release_end, retreat_end});
+
+  // 5. The job.
+  const std::size_t ns = tl.object.size();
+  const MassProperties mass = mass_properties(cell.workpiece);
+  Job job;
+  job.header.cell_name = cell.name;
+  job.header.created_by = "coweld 0.1.0 plan";
+  job.header.period = dt;
+  job.header.planner_seed = opt.seed.value_or(cell.planner.ga.seed);
+  job.object.mass = mass.mass;
+  job.object.com = mass.com;
+  job.object.inertia = mass.inertia;
+  const auto transfer = cell.indices(RobotRole::transfer);
+  for (std::size_t r = 0; r < nr; ++r) {
+    const CellRobot& robot = cell.robots[r];
+    JobRobot jr;
+    jr.name = robot.name;
+    jr.role = robot.role == RobotRole::transfer ? JobRole::transfer : JobRole::welding;
+    jr.model = robot.model.name;
+    jr.base = to_job_pose(robot.base);
+    jr.tool = to_job_pose(robot.model.tool);
+    if (robot.grasp) {
+      // T_i_m: the centre-of-mass frame m (axes of o) seen from the TCP.
+      jr.grasp = to_job_pose(robot.grasp->tcp_in_object.inverse() * translation(mass.com));
+    }
+    jr.limits = robot.model.limits;
+    jr.home = robot.home;
+    // Internal wrench k of the pair (transfer robot k, k + 1), object axes; see job.hpp.
+    if (robot.grasp && !transfer.empty() && r != transfer.back()) jr.desired_internal = cell.control.desired_internal_wrench;
+    job.robots.push_back(std::move(jr));
+  }
+  const ControlSettings& c = cell.control;
+  job.control.mode = c.controller == ControllerKind::adaptive ? JobControllerMode::adaptive
+                     : c.controller == ControllerKind::constant ? JobControllerMode::constant
+                                                                : JobControllerMode::none;
+  job.control.lambda = c.lambda;
+  job.control.sigma = c.sigma;
+  job.control.m = c.M;
+  job.control.b = c.B;
+  job.control.m_i = c.M_I;
+  job.control.b_i = c.B_I;
+
+  job.samples.resize(ns);
+  for (std::size_t k = 0; k < ns; ++k) {
+    JobSample& s = job.samples[k];
+    const ObjectSample& o = tl.object[k];
+    s.t = static_cast<double>(k) * dt;
+    s.theta = o.welding ? o.state.theta : std::numeric_limits<double>::quiet_NaN();
+    s.object.pose = to_job_pose(o.state.t_wo);
+    const PointMotion com = body_point_motion(o.state, mass.com);
+    s.object.velocity << com.v, o.state.ang_vel;
+    s.object.acceleration << com.a, o.state.ang_acc;
+    s.robots.resize(nr);
+    for (std::size_t r = 0; r < nr; ++r) {
+      const auto& q = tl.q[r];
+      JobRobotSample& rs = s.robots[r];
+      rs.q = q[k];
+      if (k > 0 && k + 1 < ns) rs.qd = (q[k + 1] - q[k - 1]) / (2.0 * dt);
+      rs.tool = to_job_pose(tool_pose(cell.robots[r].model, q[k]));
+    }
+  }
+  auto add_event = [&](std::size_t sample, JobEventKind kind, std::uint16_t robot) {
+    job.events.push_back({static_cast<std::uint32_t>(sample), kind, robot});
+  };
+  for (const auto r : transfer) add_event(approach_len, JobEventKind::grasp, static_cast<std::uint16_t>(r));
+  // Arc on for each segment, off for each repositioning move between them.
+  for (std::size_t i = 0; i < weld.segment_ranges.size(); ++i) {
+    add_event(weld_begin + weld.segment_ranges[i].first, JobEventKind::segment_start, kJobNoRobot);
+    add_event(weld_begin + weld.segment_ranges[i].first, JobEventKind::arc_on, kJobNoRobot);
+    add_event(weld_begin + weld.segment_ranges[i].second, JobEventKind::arc_off, kJobNoRobot);
+    add_event(weld_begin + weld.segment_ranges[i].second, JobEventKind::segment_end, kJobNoRobot);
+  }
+  for (const auto r : transfer) add_event(release_end - 1, JobEventKind::release, static_cast<std::uint16_t>(r));
+  std::stable_sort(job.events.begin(), job.events.end(),
+                   [](const JobEvent& a, const JobEvent& b) { return a.sample < b.sample; });
+
+  rep.feasible = true;
+  rep.samples = ns;
+  rep.duration = static_cast<double>(ns - 1) * dt;
+  rep.weld_duration = static_cast<double>(weld_end - weld_begin) * dt;
+  rep.phases = tl.phases;
+  return job;
+}
+
+}  // namespace coweld::plan

@@ -1,0 +1,73 @@
+#pragma once
+// The hierarchical planner (paper Section 3.2; SPEC section 3): from a cell to a job.
+//   1. the initial welding position p by the genetic search (or a given p, or the grid);
+//   2. the object's trajectory (boat posture, time law, segments with repositioning);
+//   3. every robot's tool targets through the closed-chain constraints (Eq. 9-12) and joint
+//      trajectories by IK on one branch, within joint speed and acceleration limits (the weld
+//      is slowed down where needed, and the report says by how much);
+//   4. the phases around the weld, from home to home: approach (joint move to a pre-grasp or
+//      pre-weld pose, then a straight approach along the tool axis), grasp (hold while the
+//      internal force ramps up), weld, release (ramp down, then open), retreat (straight back,
+//      then a joint move home). The workpiece sits in its fixture at the start pose before the
+//      grasp and after the release.
+
+#include "common/cell_model.hpp"
+#include "common/job.hpp"
+#include "host/plan/genetic_search.hpp"
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace coweld::plan {
+
+struct PlanOptions {
+  std::optional<std::uint64_t> seed;  ///< overrides the cell's GA seed
+  std::optional<Vec3> position;       ///< skip the search, plan at this p
+  int grid = 0;                       ///< > 0: brute-force grid of grid^3 nodes instead of the GA
+  ProgressFn progress;                ///< search progress (generation or grid slice)
+};
+
+/// Where a plan failed: the robot, the sample (of the named phase) and the joint or constraint.
+struct PlanFailure {
+  std::string robot;
+  std::string phase;
+  int sample = -1;
+  int joint = -1;  ///< 0-based, -1 when not joint-specific
+  std::string constraint;
+  std::string message() const;
+};
+
+struct PhaseRange {
+  std::string name;
+  std::size_t first = 0;  ///< sample indices, inclusive
+  std::size_t last = 0;
+};
+
+struct PlanReport {
+  bool feasible = false;
+  Vec3 initial_position = Vec3::Zero();
+  double objective = 0.0;
+  double datbdmm = 0.0, fm = 0.0, gje = 0.0;
+  long evaluations = 0;
+  std::vector<double> search_curve;  ///< best objective per generation (paper Fig. 8)
+  std::size_t samples = 0;
+  double duration = 0.0;         ///< s, home to home
+  double weld_duration = 0.0;    ///< s, arc on
+  double speed_stretch = 1.0;    ///< travel speed was divided by this to respect joint limits
+  std::vector<PhaseRange> phases;
+  std::optional<PlanFailure> failure;
+};
+
+/// An infeasible plan: what() is PlanFailure::message().
+struct PlanError : std::runtime_error {
+  PlanFailure failure;
+  explicit PlanError(PlanFailure f) : std::runtime_error(f.message()), failure(std::move(f)) {}
+};
+
+/// Plans the cell. Throws PlanError when no feasible plan exists (report.failure says where),
+/// std::runtime_error for anything else wrong.
+Job plan_job(const CellModel& cell, const PlanOptions& options, PlanReport& report);
+
+}  // namespace coweld::plan
