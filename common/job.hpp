@@ -1,0 +1,185 @@
+#pragma once
+// A job: everything the controller needs to execute one planned cooperative weld, as the host
+// planner writes it (SPEC sections 3-6). Plain data; the file format is job_format.hpp.
+//
+// Frames follow SPEC section 1: w world, b_i base of robot i, i flange/tool of robot i,
+// o object reference frame, m object centre of mass. Poses are stored as position plus unit
+// quaternion (JobPose), exactly as in the file, so that a round trip is bit-exact.
+//
+// Generic in the number of robots: robots are listed in one vector (any mix of transfer and
+// welding robots) and every per-robot quantity is indexed like it.
+
+#include "common/robot_model.hpp"
+#include "common/se3.hpp"
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace coweld {
+
+inline constexpr std::size_t kJobNameMax = 31;     // robot name, robot model name (characters)
+inline constexpr std::size_t kJobLabelMax = 63;    // cell name, created-by text (characters)
+inline constexpr std::size_t kJobDigestSize = 32;  // cell file digest (e.g. SHA-256)
+
+/// A rigid transform as position + unit quaternion (stored w, x, y, z in the file).
+struct JobPose {
+  Vec3 position = Vec3::Zero();
+  Quat rotation = Quat::Identity();
+};
+
+inline Pose to_pose(const JobPose& p) noexcept { return make_pose(p.rotation, p.position); }
+
+inline JobPose to_job_pose(const Pose& t) noexcept {
+  JobPose p;
+  p.position = t.translation();
+  p.rotation = Quat(t.linear()).normalized();
+  return p;
+}
+
+enum class JobRole : std::uint8_t { transfer = 0, welding = 1 };
+
+/// Which impedance law the controller runs (SPEC section 5; same code path for all three).
+enum class JobControllerMode : std::uint8_t { none = 0, constant = 1, adaptive = 2 };
+
+enum class JobEventKind : std::uint8_t {
+  grasp = 0,
+  arc_on = 1,
+  arc_off = 2,
+  release = 3,
+  segment_start = 4,
+  segment_end = 5,
+};
+
+/// Header fields. `Text` is std::string in the host Job and std::string_view (into the file
+/// bytes) in JobView, so that both read the same field names.
+template <class Text>
+struct BasicJobHeader {
+  Text cell_name;                                          // at most kJobLabelMax characters
+  std::array<std::uint8_t, kJobDigestSize> cell_digest{};  // digest of the cell file's bytes
+  Text created_by;                                         // tool and version, at most kJobLabelMax
+  double period = 0.005;                                   // controller period = sample spacing (s)
+  std::uint64_t planner_seed = 0;                          // --seed the plan was made with
+};
+
+/// One robot as the controller needs it: identity, placement and its own copy of the limits
+/// for the firmware's safety checks (the firmware never reads the robot files).
+template <class Text>
+struct BasicJobRobot {
+  Text name;  // cell name of the robot, e.g. "robot1", at most kJobNameMax characters
+  JobRole role = JobRole::transfer;
+  Text model;     // robot model name, e.g. "er16-1600", at most kJobNameMax characters
+  JobPose base;   // T_w_b: base in world
+  JobPose tool;   // mechanical flange -> tool centre point (gripper or torch)
+  JobPose grasp;  // T_i_m: tool frame -> object centre-of-mass frame m (transfer robots)
+  JointLimits limits;
+  Joints home = Joints::Zero();
+  /// Desired internal wrench h_Id of this transfer robot, [f; n] world axes (N, N m).
+  /// Zero for welding robots (the decoder insists).
+  Vec6 desired_internal = Vec6::Zero();
+};
+
+using JobHeader = BasicJobHeader<std::string>;
+using JobRobot = BasicJobRobot<std::string>;
+
+/// The workpiece as a rigid body (Eq. 13). Frame m has the axes of o, origin at the centre
+/// of mass.
+struct JobObject {
+  double mass = 0.0;            // kg
+  Vec3 com = Vec3::Zero();      // centre of mass in frame o (m)
+  Mat3 inertia = Mat3::Zero();  // about the centre of mass, axes of m (kg m^2)
+};
+
+/// Force-limits the safety supervisor enforces, per axis [f; n] (N, N m), absolute values.
+struct JobForceLimits {
+  Vec6 contact = Vec6::Constant(200.0);         // |measured wrench| of any transfer robot
+  Vec6 internal_error = Vec6::Constant(50.0);   // |h_Iri - h_Idi|
+  Vec6 external_error = Vec6::Constant(100.0);  // |h_Er1 + ... - h_Ed|
+};
+
+/// Impedance parameters (SPEC section 5). Diagonals of M, B, M_I, B_I per axis [x y z rx ry rz];
+/// an axis whose M and B are zero is not compliant.
+struct JobControl {
+  JobControllerMode mode = JobControllerMode::adaptive;
+  double lambda = 0.005;  // adaptation sampling period (s)
+  double sigma = 0.01;    // adaptation gain per lambda
+  Vec6 m = Vec6::Zero();
+  Vec6 b = Vec6::Zero();
+  Vec6 m_i = Vec6::Zero();
+  Vec6 b_i = Vec6::Zero();
+  Vec6 desired_external = Vec6::Zero();  // h_Ed at the centre of mass, world axes
+  JobForceLimits limits;
+};
+
+inline constexpr std::uint16_t kJobNoRobot = 0xFFFF;  // event concerns the whole cell
+
+struct JobEvent {
+  std::uint32_t sample = 0;  // index of the sample at which it happens
+  JobEventKind kind = JobEventKind::segment_start;
+  std::uint16_t robot = kJobNoRobot;  // robot index it concerns, or kJobNoRobot
+};
+
+/// Per robot, per sample: the setpoints the controller interpolates.
+struct JobRobotSample {
+  Joints q = Joints::Zero();   // joint positions (rad)
+  Joints qd = Joints::Zero();  // joint velocities (rad/s)
+  JobPose tool;                // tool centre point in the robot's base frame, T_b_i
+};
+
+/// The object's motion at one sample: pose of o in w, and the twist/acceleration of the centre
+/// of mass for Newton-Euler (Eq. 13): velocity [c_dot; omega], acceleration [c_ddot; omega_dot],
+/// world axes.
+struct JobObjectState {
+  JobPose pose;  // T_w_o
+  Vec6 velocity = Vec6::Zero();
+  Vec6 acceleration = Vec6::Zero();
+};
+
+struct JobSample {
+  double t = 0.0;      // s, sample k at t_0 + k * period
+  double theta = 0.0;  // seam parameter (rad), NaN outside welding
+  JobObjectState object;
+  std::vector<JobRobotSample> robots;  // one per robot, in the order of Job::robots
+};
+
+struct Job {
+  JobHeader header;
+  std::vector<JobRobot> robots;
+  JobObject object;
+  JobControl control;
+  std::vector<JobEvent> events;  // sorted by sample index
+  std::vector<JobSample> samples;
+};
+
+constexpr const char* to_string(JobRole r) noexcept {
+  switch (r) {
+    case JobRole::transfer: return "transfer";
+    case JobRole::welding: return "welding";
+  }
+  return "?";
+}
+
+constexpr const char* to_string(JobControllerMode m) noexcept {
+  switch (m) {
+    case JobControllerMode::none: return "none";
+    case JobControllerMode::constant: return "constant";
+    case JobControllerMode::adaptive: return "adaptive";
+  }
+  return "?";
+}
+
+constexpr const char* to_string(JobEventKind k) noexcept {
+  switch (k) {
+    case JobEventKind::grasp: return "grasp";
+    case JobEventKind::arc_on: return "arc_on";
+    case JobEventKind::arc_off: return "arc_off";
+    case JobEventKind::release: return "release";
+    case JobEventKind::segment_start: return "segment_start";
+    case JobEventKind::segment_end: return "segment_end";
+  }
+  return "?";
+}
+
+}  // namespace coweld
