@@ -9,7 +9,8 @@ file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/test_
 foreach(src IN LISTS test_sources)
   get_filename_component(name "${src}" NAME_WE)
   add_executable(${name} "${src}")
-  target_link_libraries(${name} PRIVATE coweld_host GTest::gtest GTest::gtest_main GTest::gmock PkgConfig::KDL_PC coweld_warnings)
+  # coweld_board_linux: the Linux port (SocketCAN, ...) is tested natively too.
+  target_link_libraries(${name} PRIVATE coweld_host coweld_board_linux GTest::gtest GTest::gtest_main GTest::gmock PkgConfig::KDL_PC coweld_warnings)
   target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
   target_compile_definitions(${name} PRIVATE COWELD_BIN_DIR="$<TARGET_FILE_DIR:coweld>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
