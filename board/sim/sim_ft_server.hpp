@@ -1,0 +1,133 @@
+#pragma once
+// A simulated OptoForce / OnRobot HEX EtherDAQ sensor on loopback: a UDP socket on
+// 127.0.0.1 with an ephemeral port (read it back with port()) that obeys the EtherDAQ
+// requests (common/etherdaq_protocol.hpp) and streams one 36-byte record per sample to the
+// address that sent the last request, as the real sensor does.
+//
+// No threads: pump(now) first applies the requests that arrived, then sends every record
+// whose sample time t0 + k / rate is <= now, so tests and the simulator drive it on a virtual
+// clock (pump the server, then poll the driver). t0 is the `now` of the pump that read the
+// StartStreaming request. The wrench is sampled at each record's own time from a source
+// callback, or is the constant of set_wrench(). Counts = round(w * counts per unit) minus the
+// bias offset (the counts at the moment a Bias-on request was applied).
+//
+// hs_sequence restarts at 1 with every StartStreaming (like ATI RDT); ft_sequence counts every
+// sample since construction. SetFilter is recorded but not modelled (the driver's averaging
+// over a cycle is the filter the controller relies on; board/sim/cell_plant adds noise).
+//
+// Fault injection (all deterministic for the seed):
+//  - set_drop_probability(p): each record is not sent with probability p; it still consumes
+//    a sequence number, so the receiver sees a gap;
+//  - halt() / resume(): the sensor goes silent without a request (cable, power, switch); the
+//    records it would have sent consume sequence numbers, as a running sensor's would;
+//  - corrupt_next(kind): the next record is sent damaged (see FtCorruption).
+// Host/sim side: may allocate and throws std::runtime_error when the socket cannot be made.
+
+#include "common/etherdaq_protocol.hpp"
+#include "common/se3.hpp"
+
+#include <array>
+#include <cstdint>
+#include <functional>
+
+namespace coweld::sim {
+
+struct SimFtServerConfig {
+  double counts_per_force = etherdaq::kDefaultCountsPerForce;
+  double counts_per_torque = etherdaq::kDefaultCountsPerTorque;
+  double rate_hz = 1000.0;  // until a SetSpeed request changes it
+  std::uint64_t seed = 1;
+};
+
+enum class FtCorruption : std::uint8_t {
+  Truncated,    // only the first 20 bytes are sent
+  Oversized,    // 4 stray bytes appended (40 bytes)
+  StatusFault,  // status word 0x80000000 (sensor fault), payload intact
+  Saturated,    // Fx counts at INT32_MAX (an implausible value, for range checks)
+};
+
+class SimFtServer {
+ public:
+  using WrenchSource = std::function<Vec6(double t)>;
+
+  struct Counters {
+    std::uint64_t sent = 0;         // datagrams sent (corrupted ones included)
+    std::uint64_t dropped = 0;      // records withheld by the drop probability
+    std::uint64_t suppressed = 0;   // records withheld while halted
+    std::uint64_t corrupted = 0;
+    std::uint64_t requests = 0;     // valid requests applied
+    std::uint64_t bad_requests = 0; // wrong size, header, command or data
+    std::uint64_t send_errors = 0;
+  };
+
+  explicit SimFtServer(const SimFtServerConfig& config = {});
+  ~SimFtServer();
+  SimFtServer(const SimFtServer&) = delete;
+  SimFtServer& operator=(const SimFtServer&) = delete;
+
+  /// The ephemeral UDP port on 127.0.0.1 the sensor listens on.
+  std::uint16_t port() const noexcept { return port_; }
+
+  /// Constant true wrench [N, N m] (replaces a source).
+  void set_wrench(const Vec6& wrench);
+  /// True wrench as a function of the sample time (replaces a constant).
+  void set_wrench_source(WrenchSource source);
+
+  /// Applies pending requests, then sends the records due up to `now` [s]. Returns the
+  /// number of records generated (sent, dropped, suppressed or corrupted) in this call.
+  std::uint64_t pump(double now);
+
+  void set_drop_probability(double p);
+  void halt() noexcept { halted_ = true; }
+  void resume() noexcept { halted_ = false; }
+  void corrupt_next(FtCorruption kind) noexcept;
+
+  bool streaming() const noexcept { return streaming_; }
+  bool halted() const noexcept { return halted_; }
+  bool biased() const noexcept { return biased_; }
+  double rate_hz() const noexcept { return 1000.0 / static_cast<double>(period_ms_); }
+  std::uint32_t filter() const noexcept { return filter_; }
+  /// hs_sequence the next record will carry.
+  std::uint32_t next_sequence() const noexcept { return sequence_ + 1; }
+  const Counters& counters() const noexcept { return counters_; }
+
+ private:
+  void apply(const etherdaq::Request& request, double now);
+  Vec6 wrench_at(double t) const;
+  std::array<std::int32_t, 6> counts_at(double t) const;
+  void emit(double t);
+  bool draw_drop();
+
+  int fd_ = -1;
+  std::uint16_t port_ = 0;
+  SimFtServerConfig config_;
+
+  Vec6 wrench_ = Vec6::Zero();
+  WrenchSource source_;
+
+  bool have_client_ = false;
+  std::uint32_t client_addr_ = 0;  // network order, as in sockaddr_in
+  std::uint16_t client_port_ = 0;  // network order
+
+  bool streaming_ = false;
+  bool halted_ = false;
+  bool biased_ = false;
+  std::array<std::int64_t, 6> bias_counts_{};
+  std::uint32_t period_ms_ = 1;
+  std::uint32_t filter_ = 0;
+  std::uint32_t remaining_ = 0;  // records left when started with a count; 0 = unlimited
+  bool limited_ = false;
+  double t0_ = 0.0;
+  std::uint64_t k_ = 0;  // next sample index since t0_
+  std::uint32_t sequence_ = 0;
+  std::uint32_t ft_sequence_ = 0;
+
+  double drop_probability_ = 0.0;
+  std::uint64_t rng_state_ = 0;
+  bool corrupt_pending_ = false;
+  FtCorruption corruption_ = FtCorruption::Truncated;
+
+  Counters counters_{};
+};
+
+}  // namespace coweld::sim
