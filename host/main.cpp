@@ -4,6 +4,7 @@
 #include "host/cli/cli_util.hpp"
 #include "host/cli/kin_commands.hpp"
 #include "host/cli/plan_commands.hpp"
+#include "host/cli/sim_commands.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -15,6 +16,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   coweld::cli::add_kin_commands(app);
   coweld::cli::add_plan_commands(app);
+  coweld::cli::add_sim_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -75,7 +75,7 @@ TEST(CellFile, PaperCell) {
   // Process.
   EXPECT_DOUBLE_EQ(c.process.travel_speed, 0.005);
   EXPECT_NEAR(c.process.travel_angle, deg2rad(10.0), 1e-15);
-  EXPECT_EQ(c.process.orientation, OrientationStrategy::fixed_travel);
+  EXPECT_EQ(c.process.orientation, OrientationStrategy::min_rotation);
   EXPECT_EQ(c.process.position_mode, PositionMode::origin_fixed);
   EXPECT_EQ(c.process.time_law, TimeLaw::constant_travel_speed);
   ASSERT_EQ(c.process.segments.size(), 1u);

@@ -1,0 +1,101 @@
+#include "host/cli/sim_commands.hpp"
+
+#include "common/cell_file.hpp"
+#include "common/data_paths.hpp"
+#include "common/job_format.hpp"
+#include "host/cli/cli_util.hpp"
+#include "host/sim/sim_runner.hpp"
+
+#include <iostream>
+#include <memory>
+
+namespace coweld::cli {
+namespace {
+
+struct SimOpts {
+  std::string job;
+  std::string cell;
+  std::string controller;
+  std::uint64_t seed = 0;
+  bool seed_given = false;
+  bool json = false;
+  std::string report;
+};
+
+nlohmann::json per_robot(const sim::SimMetrics& m, const std::vector<double>& v) {
+  nlohmann::json j = nlohmann::json::object();
+  for (std::size_t a = 0; a < m.transfer_names.size() && a < v.size(); ++a) j[m.transfer_names[a]] = v[a];
+  return j;
+}
+
+void run(const SimOpts& o) {
+  const Job job = read_job_file(o.job);
+  const CellModel cell = load_cell_file(resolve_cell_file(o.cell.empty() ? job.header.cell_name : o.cell));
+  sim::SimOptions so;
+  if (!o.controller.empty()) {
+    try {
+      so.controller = sim::parse_controller(o.controller);
+    } catch (const std::invalid_argument& e) {
+      throw UsageError(std::string("--controller: ") + e.what());
+    }
+  }
+  if (o.seed_given) so.seed = o.seed;
+  so.keep_series = !o.report.empty();
+  const sim::SimResult r = sim::run_sim(cell, job, so);
+  const sim::SimMetrics& m = r.metrics;
+  std::vector<std::filesystem::path> files;
+  if (!o.report.empty()) files = sim::write_sim_report(r, o.report);
+  if (o.json) {
+    nlohmann::json j = {{"controller", sim::to_string(m.controller)},
+                        {"internal_force_rms_N", per_robot(m, m.internal_rms)},
+                        {"internal_force_max_N", per_robot(m, m.internal_max)},
+                        {"external_force_rms_N", m.external_rms},
+                        {"external_force_max_N", m.external_max},
+                        {"object_deviation_max_m", m.object_deviation_max},
+                        {"object_deviation_rms_m", m.object_deviation_rms},
+                        {"torch_seam_error_max_m", m.torch_seam_error_max},
+                        {"torch_seam_error_rms_m", m.torch_seam_error_rms},
+                        {"torch_angle_error_max_deg", rad2deg(m.torch_angle_error_max)},
+                        {"simulated_time_s", m.simulated_time},
+                        {"wall_time_s", m.wall_time},
+                        {"realtime_factor", m.realtime_factor},
+                        {"cycles", m.cycles},
+                        {"ik_failures", m.ik_failures},
+                        {"limit_clamps", m.limit_clamps}};
+    std::cout << j.dump() << "\n";
+    return;
+  }
+  std::cout << "controller " << sim::to_string(m.controller) << ", " << m.cycles << " cycles, " << fixed(m.simulated_time, 2)
+            << " s simulated in " << fixed(m.wall_time, 2) << " s (" << fixed(m.realtime_factor, 0) << "x real time)\n"
+            << "(figures while welding, forces after its first second)\n";
+  for (std::size_t a = 0; a < m.transfer_names.size(); ++a) {
+    std::cout << "  internal force error " << m.transfer_names[a] << ": rms " << fixed(m.internal_rms[a], 3) << " N, max "
+              << fixed(m.internal_max[a], 3) << " N\n";
+  }
+  std::cout << "  external force error: rms " << fixed(m.external_rms, 3) << " N, max " << fixed(m.external_max, 3) << " N\n"
+            << "  object deviation: rms " << fixed(m.object_deviation_rms * 1e3, 3) << " mm, max "
+            << fixed(m.object_deviation_max * 1e3, 3) << " mm\n"
+            << "  torch to seam: rms " << fixed(m.torch_seam_error_rms * 1e3, 3) << " mm, max "
+            << fixed(m.torch_seam_error_max * 1e3, 3) << " mm; torch angle max " << fixed(rad2deg(m.torch_angle_error_max), 3)
+            << " deg\n";
+  if (m.ik_failures > 0 || m.limit_clamps > 0) {
+    std::cout << "  warnings: " << m.ik_failures << " cycles without IK, " << m.limit_clamps << " cycles clamped to a joint limit\n";
+  }
+  for (const auto& f : files) std::cout << "  wrote " << f.string() << "\n";
+}
+
+}  // namespace
+
+void add_sim_commands(CLI::App& app) {
+  auto o = std::make_shared<SimOpts>();
+  CLI::App* s = app.add_subcommand("sim", "Run a job closed-loop on the simulated cell, faster than real time");
+  s->add_option("job", o->job, "Job file (coweld plan)")->required();
+  s->add_option("--cell", o->cell, "Cell for the simulated plant (default: the job's cell by name)");
+  s->add_option("--controller", o->controller, "adaptive | constant | none (default: the job's)");
+  s->add_option("--seed", o->seed, "Seed of the sensor noise")->each([o](const std::string&) { o->seed_given = true; });
+  s->add_flag("--json", o->json, "Print the metrics as JSON");
+  s->add_option("--report", o->report, "Write CSV series and PNG plots into this folder");
+  s->callback([o] { run(*o); });
+}
+
+}  // namespace coweld::cli

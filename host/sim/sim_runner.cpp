@@ -1,0 +1,338 @@
+#include "host/sim/sim_runner.hpp"
+
+#include "board/sim/cell_plant.hpp"
+#include "common/grip_matrix.hpp"
+#include "common/internal_force_profile.hpp"
+#include "common/opw_kinematics.hpp"
+#include "firmware/control_pipeline.hpp"
+#include "host/plan/seam.hpp"
+
+#include <algorithm>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace coweld::sim {
+
+Controller parse_controller(const std::string& name) {
+  if (name == "none") return Controller::none;
+  if (name == "constant") return Controller::constant;
+  if (name == "adaptive") return Controller::adaptive;
+  throw std::invalid_argument("unknown controller '" + name + "' (expected none, constant or adaptive)");
+}
+
+const char* to_string(Controller c) noexcept {
+  switch (c) {
+    case Controller::none: return "none";
+    case Controller::constant: return "constant";
+    case Controller::adaptive: return "adaptive";
+  }
+  return "?";
+}
+
+namespace {
+
+// Limits of the impedance corrections: a welding cell must never let the force loops wander
+// off with the object (SPEC leaves the values to us).
+constexpr double kMaxObjectOffset = 0.02;  // m
+constexpr double kMaxObjectRate = 0.05;    // m/s
+constexpr double kMaxGraspOffset = 0.01;   // m
+constexpr double kMaxGraspRate = 0.05;     // m/s
+constexpr double kTareTime = 0.2;          // s of unloaded readings averaged before the grasp
+
+Controller from_job(JobControllerMode m) {
+  switch (m) {
+    case JobControllerMode::none: return Controller::none;
+    case JobControllerMode::constant: return Controller::constant;
+    case JobControllerMode::adaptive: return Controller::adaptive;
+  }
+  return Controller::adaptive;
+}
+
+ImpedanceMode to_mode(Controller c) {
+  switch (c) {
+    case Controller::none: return ImpedanceMode::kNone;
+    case Controller::constant: return ImpedanceMode::kConstant;
+    case Controller::adaptive: return ImpedanceMode::kAdaptive;
+  }
+  return ImpedanceMode::kAdaptive;
+}
+
+double event_time(const Job& job, JobEventKind kind, bool last) {
+  double t = std::numeric_limits<double>::quiet_NaN();
+  for (const auto& e : job.events) {
+    if (e.kind != kind) continue;
+    const double te = job.samples[e.sample].t;
+    if (std::isnan(t) || (last ? te > t : te < t)) t = te;
+  }
+  return t;
+}
+
+Vec6 rotate(const Mat3& r, const Vec6& h) {
+  Vec6 o;
+  o << r * h.head<3>(), r * h.tail<3>();
+  return o;
+}
+
+struct Accumulator {
+  double sum2 = 0.0, max = 0.0;
+  long n = 0;
+  void add(double v) {
+    sum2 += v * v;
+    max = std::max(max, v);
+    ++n;
+  }
+  double rms() const { return n > 0 ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0; }
+};
+
+}  // namespace
+
+SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) {
+  if (job.samples.empty()) throw std::runtime_error("job has no samples");
+  const std::size_t nr = job.robots.size();
+  if (nr > static_cast<std::size_t>(kMaxCellRobots)) throw std::runtime_error("job has too many robots for the controller");
+  std::vector<const CellRobot*> cr(nr);
+  for (std::size_t r = 0; r < nr; ++r) {
+    cr[r] = cell.find(job.robots[r].name);
+    if (cr[r] == nullptr) {
+      throw std::runtime_error("job robot '" + job.robots[r].name + "' is not in cell '" + cell.name + "'");
+    }
+  }
+  const double dt = job.header.period;
+  const Controller controller = opt.controller.value_or(from_job(job.control.mode));
+
+  // The plant: real bases carry the hidden calibration errors.
+  std::vector<PlantRobotSetup> setups;
+  std::vector<int> transfer_of(nr, -1);
+  std::vector<std::size_t> transfer;
+  for (std::size_t r = 0; r < nr; ++r) {
+    PlantRobotSetup s;
+    s.model = cr[r]->model;
+    s.real_base = cr[r]->base;
+    for (const auto& be : cell.sim.base_errors) {
+      if (be.robot == cr[r]->name) s.real_base = s.real_base * be.error;
+    }
+    s.q0 = job.samples.front().robots[r].q;
+    s.has_ft_sensor = job.robots[r].role == JobRole::transfer;
+    if (s.has_ft_sensor) {
+      if (!cr[r]->grasp) throw std::runtime_error("transfer robot " + cr[r]->name + " has no grasp in the cell");
+      s.grip_in_object = cr[r]->grasp->tcp_in_object;
+      transfer_of[r] = static_cast<int>(transfer.size());
+      transfer.push_back(r);
+    }
+    setups.push_back(std::move(s));
+  }
+  const std::size_t nt = transfer.size();
+  PlantConfig pc;
+  pc.substep = opt.substep;
+  pc.command_period = dt;
+  pc.servo = {cell.sim.servo_bandwidth, cell.sim.servo_damping};
+  pc.grasp = {cell.sim.grasp.stiffness, cell.sim.grasp.rotational_stiffness, cell.sim.grasp.damping,
+              cell.sim.grasp.rotational_damping};
+  pc.ft.rate_hz = cell.sim.ft.rate;
+  pc.ft.noise_std = cell.sim.ft.noise;
+  pc.ft.bias = cell.sim.ft.bias;
+  pc.encoder_resolution = cell.sim.encoder_resolution;
+  const Disturbance& d = cell.sim.disturbance;
+  pc.disturbance.step = d.step_force;
+  pc.disturbance.step_on = d.step_time;
+  pc.disturbance.wave_amplitude = d.wave_amplitude;
+  pc.disturbance.wave_frequency = d.wave_frequency;
+  pc.disturbance.wave_start = d.wave_start;
+  pc.object_mass = job.object.mass;
+  pc.object_com = job.object.com;
+  pc.object_inertia = job.object.inertia;
+  pc.object_pose0 = to_pose(job.samples.front().object.pose);
+  pc.seed = opt.seed.value_or(cell.sim.seed);
+  CellPlant plant(pc, setups);
+
+  // The controller: nominal bases, the job's gains.
+  PipelineConfig cfg;
+  cfg.robot_count = static_cast<int>(nr);
+  for (std::size_t r = 0; r < nr; ++r) {
+    PipelineRobot& pr = cfg.robots[r];
+    pr.model = &cr[r]->model;
+    pr.base = to_pose(job.robots[r].base);
+    pr.transfer = transfer_of[r] >= 0;
+    pr.transfer_index = transfer_of[r];
+    if (pr.transfer) pr.grip_in_object = cr[r]->grasp->tcp_in_object;
+  }
+  cfg.object.mass = job.object.mass;
+  cfg.object.inertia_body = job.object.inertia;
+  cfg.com_in_object = job.object.com;
+  ImpedanceGains outer{job.control.m, job.control.b, job.control.sigma, job.control.lambda};
+  ImpedanceGains inner{job.control.m_i, job.control.b_i, job.control.sigma, job.control.lambda};
+  cfg.gains.outer = gains_for_mode(outer, to_mode(controller));
+  cfg.gains.inner = gains_for_mode(inner, to_mode(controller));
+  cfg.gains.outer_limits.max_offset.head<3>().setConstant(kMaxObjectOffset);
+  cfg.gains.outer_limits.max_rate.head<3>().setConstant(kMaxObjectRate);
+  cfg.gains.inner_limits.max_offset.head<3>().setConstant(kMaxGraspOffset);
+  cfg.gains.inner_limits.max_rate.head<3>().setConstant(kMaxGraspRate);
+  for (std::size_t k = 0; k + 1 < nt; ++k) cfg.internal_object[k] = job.robots[transfer[k]].desired_internal;
+  cfg.dt = dt;
+  ControlPipeline pipeline;
+  if (!pipeline.configure(cfg)) throw std::runtime_error("control pipeline rejected the job's configuration");
+  std::array<Joints, kMaxCellRobots> q0{};
+  for (std::size_t r = 0; r < nr; ++r) q0[r] = job.samples.front().robots[r].q;
+  pipeline.reset(q0);
+
+  // Phases from the events.
+  InternalForceProfile profile;
+  profile.grasp = event_time(job, JobEventKind::grasp, true);
+  profile.release = event_time(job, JobEventKind::release, false);
+  profile.weld_start = event_time(job, JobEventKind::arc_on, false);
+  profile.weld_end = event_time(job, JobEventKind::arc_off, true);
+  profile.ramp_time = cell.control.internal_ramp_time;
+  {
+    const double h = job.robots.empty() ? 0.0 : cell.control.desired_internal_wrench.norm();
+    profile.wave_fraction = h > 0.0 ? cell.control.internal_wave_amplitude.norm() / h : 0.0;
+    profile.wave_frequency = cell.control.internal_wave_frequency;
+  }
+  if (std::isnan(profile.grasp) || std::isnan(profile.release) || std::isnan(profile.weld_start)) {
+    throw std::runtime_error("job has no grasp, arc_on or release event");
+  }
+  const Seam seam(cell.workpiece.pipe_a.radius, cell.workpiece.pipe_b.radius);
+
+  // Metrics.
+  SimResult res;
+  SimMetrics& m = res.metrics;
+  m.controller = controller;
+  for (const auto r : transfer) m.transfer_names.push_back(job.robots[r].name);
+  std::vector<Accumulator> acc_int(nt);
+  Accumulator acc_ext, acc_dev, acc_torch, acc_angle;
+  std::vector<std::size_t> welders;
+  for (std::size_t r = 0; r < nr; ++r)
+    if (job.robots[r].role == JobRole::welding) welders.push_back(r);
+
+  PipelineSetpoint sp;
+  PipelineMeasurement meas;
+  PipelineOutput out;
+  std::vector<Vec6> last_ft(nr, Vec6::Zero()), tare(nr, Vec6::Zero()), tare_sum(nr, Vec6::Zero());
+  std::vector<long> tare_n(nr, 0);
+  std::size_t next_event = 0;
+  const auto wall0 = std::chrono::steady_clock::now();
+  for (std::size_t k = 0; k < job.samples.size(); ++k) {
+    const JobSample& s = job.samples[k];
+    // Events at this sample take effect before the cycle.
+    while (next_event < job.events.size() && job.events[next_event].sample == k) {
+      const JobEvent& e = job.events[next_event++];
+      if (e.kind == JobEventKind::grasp && e.robot < nr) plant.attach(e.robot);
+      if (e.kind == JobEventKind::release && e.robot < nr) {
+        plant.set_fixture(true);
+        plant.release(e.robot);
+      }
+    }
+    bool all_attached = nt > 0;
+    for (const auto r : transfer) all_attached = all_attached && plant.attached(static_cast<int>(r));
+    if (all_attached && plant.fixture() && s.t >= profile.grasp) plant.set_fixture(false);
+
+    sp.t_wo = to_pose(s.object.pose);
+    sp.com_velocity = s.object.velocity;
+    sp.com_acceleration = s.object.acceleration;
+    sp.closed_chain = all_attached && s.t >= profile.grasp && s.t < profile.release;
+    sp.internal_scale = internal_force_scale(profile, s.t);
+    for (std::size_t r = 0; r < nr; ++r) {
+      sp.q_plan[r] = s.robots[r].q;
+      meas.q[r] = plant.encoder(static_cast<int>(r));
+      Vec6 ft;
+      if (plant.read_ft(static_cast<int>(r), ft) > 0) last_ft[r] = ft;
+      // Tare: the mean unloaded reading over the last kTareTime before the grasp is the
+      // sensor's offset (the firmware sends the EtherDAQ bias request at the same point).
+      if (s.t < profile.grasp && s.t >= profile.grasp - kTareTime) {
+        tare_sum[r] += last_ft[r];
+        ++tare_n[r];
+        tare[r] = tare_sum[r] / static_cast<double>(tare_n[r]);
+      }
+      meas.wrench_tcp[r] = last_ft[r] - tare[r];
+    }
+    pipeline.step(sp, meas, out);
+    if (out.status == PipelineStatus::kIkFailed) ++m.ik_failures;
+    if (out.status == PipelineStatus::kLimitClamped) ++m.limit_clamps;
+    for (std::size_t r = 0; r < nr; ++r) plant.command(static_cast<int>(r), out.q_cmd[r]);
+    plant.advance(dt);
+    ++m.cycles;
+
+    // Ground truth at the end of the cycle against the setpoint of the next sample time.
+    const std::size_t kn = std::min(k + 1, job.samples.size() - 1);
+    const JobSample& sn = job.samples[kn];
+    const Pose t_wo_plan = to_pose(sn.object.pose);
+    const Pose t_wo_true = plant.object_pose();
+    SimSample row;
+    row.t = plant.time();
+    row.theta = sn.theta;
+    row.welding = std::isfinite(sn.theta);
+    row.closed_chain = sp.closed_chain;
+    row.com_planned = t_wo_plan * job.object.com;
+    row.com_true = plant.object_com_world();
+    row.com_corrected = out.t_wo_corrected * job.object.com;
+    row.disturbance = plant.disturbance_now();
+    if (sp.closed_chain && nt > 0) {
+      GraspSet g;
+      g.count = static_cast<int>(nt);
+      WrenchStack h(6 * static_cast<int>(nt));
+      for (std::size_t a = 0; a < nt; ++a) {
+        g.r[a] = plant.grip_pose_world(static_cast<int>(transfer[a])).translation() - row.com_true;
+        h.segment<6>(6 * static_cast<int>(a)) = plant.grasp_wrench_world(static_cast<int>(transfer[a]));
+      }
+      WrenchSplit measured, desired;
+      split_measured(g, h, measured);
+      InternalStack hi(6 * (static_cast<int>(nt) - 1));
+      const double scale = internal_force_scale(profile, row.t);
+      for (std::size_t a = 0; a + 1 < nt; ++a) {
+        hi.segment<6>(6 * static_cast<int>(a)) = scale * rotate(t_wo_true.linear(), cfg.internal_object[a]);
+      }
+      distribute(g, Vec6::Zero(), hi, desired);  // only V h_i is used from it
+      Vec3 ext = sum_blocks(measured.external).head<3>() - sum_blocks(out.terms.desired.external).head<3>();
+      row.external_error = ext;
+      for (std::size_t a = 0; a < nt; ++a) {
+        const Vec3 fi = block(measured.internal, static_cast<int>(a)).head<3>();
+        const Vec3 fd = block(desired.internal, static_cast<int>(a)).head<3>();
+        row.internal_true.push_back(fi);
+        row.internal_desired.push_back(fd);
+        row.internal_error.push_back(fi - fd);
+      }
+    }
+    for (const auto r : transfer) {
+      const Pose planned = to_pose(job.robots[r].base) * to_pose(sn.robots[r].tool);
+      row.tcp_deviation.push_back(plant.tcp_pose_world(static_cast<int>(r)).translation() - planned.translation());
+    }
+    if (row.welding && !welders.empty()) {
+      const std::size_t w = welders.front();
+      const Pose tcp = plant.tcp_pose_world(static_cast<int>(w));
+      const Vec3 tip = tcp.translation() + cell.process.standoff * tcp.linear().col(2);
+      row.torch_error = tip - t_wo_true * seam.point(sn.theta);
+      const Pose planned = to_pose(job.robots[w].base) * to_pose(sn.robots[w].tool);
+      const Vec3 axis_in_obj = t_wo_plan.linear().transpose() * planned.linear().col(2);
+      const Vec3 want = t_wo_true.linear() * axis_in_obj;
+      row.torch_angle_error = std::acos(std::clamp(want.dot(tcp.linear().col(2)), -1.0, 1.0));
+      acc_torch.add(row.torch_error.norm());
+      acc_angle.add(row.torch_angle_error);
+    }
+    if (row.welding && row.t >= profile.weld_start + 1.0 && !row.internal_error.empty()) {
+      for (std::size_t a = 0; a < nt; ++a) acc_int[a].add(row.internal_error[a].norm());
+      acc_ext.add(row.external_error.norm());
+      acc_dev.add((row.com_true - row.com_planned).norm());
+    }
+    if (opt.keep_series) res.series.push_back(std::move(row));
+  }
+  const auto wall1 = std::chrono::steady_clock::now();
+  for (std::size_t a = 0; a < nt; ++a) {
+    m.internal_rms.push_back(acc_int[a].rms());
+    m.internal_max.push_back(acc_int[a].max);
+  }
+  m.external_rms = acc_ext.rms();
+  m.external_max = acc_ext.max;
+  m.object_deviation_max = acc_dev.max;
+  m.object_deviation_rms = acc_dev.rms();
+  m.torch_seam_error_max = acc_torch.max;
+  m.torch_seam_error_rms = acc_torch.rms();
+  m.torch_angle_error_max = acc_angle.max;
+  m.simulated_time = plant.time();
+  m.wall_time = std::chrono::duration<double>(wall1 - wall0).count();
+  m.realtime_factor = m.wall_time > 0.0 ? m.simulated_time / m.wall_time : 0.0;
+  return res;
+}
+
+}  // namespace coweld::sim

@@ -1,0 +1,71 @@
+// End to end on the paper scenario: plan the paper cell, run the job closed-loop on the
+// simulated cell with each controller on the same disturbances, compare (SPEC section 6).
+#include "common/cell_file.hpp"
+#include "common/data_paths.hpp"
+#include "host/plan/planner.hpp"
+#include "host/sim/sim_runner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <memory>
+
+namespace coweld::sim {
+namespace {
+
+class PaperScenario : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    cell_ = std::make_unique<CellModel>(load_cell_file(resolve_cell_file("paper")));
+    plan::PlanReport rep;
+    job_ = std::make_unique<Job>(plan::plan_job(*cell_, plan::PlanOptions{}, rep));
+  }
+  static void TearDownTestSuite() {
+    job_.reset();
+    cell_.reset();
+  }
+  static SimMetrics run(Controller c) {
+    SimOptions o;
+    o.controller = c;
+    const SimMetrics m = run_sim(*cell_, *job_, o).metrics;
+    std::printf("%-8s internal rms %.3f / %.3f N, max %.3f N; external rms %.3f N; object dev max %.2f mm; torch max %.3f mm; %.0fx real time\n",
+                to_string(c), m.internal_rms[0], m.internal_rms[1], m.internal_max[0], m.external_rms,
+                m.object_deviation_max * 1e3, m.torch_seam_error_max * 1e3, m.realtime_factor);
+    return m;
+  }
+  static std::unique_ptr<CellModel> cell_;
+  static std::unique_ptr<Job> job_;
+};
+std::unique_ptr<CellModel> PaperScenario::cell_;
+std::unique_ptr<Job> PaperScenario::job_;
+
+TEST_F(PaperScenario, ForceControlBeatsPositionControlByFar) {
+  const SimMetrics none = run(Controller::none);
+  const SimMetrics constant = run(Controller::constant);
+  const SimMetrics adaptive = run(Controller::adaptive);
+  for (std::size_t a = 0; a < 2; ++a) {
+    // Without force control the 15 N internal force is simply missing, plus what the
+    // calibration error of robot2 adds.
+    EXPECT_GT(none.internal_rms[a], 10.0);
+    EXPECT_GT(none.internal_rms[a], 10.0 * adaptive.internal_rms[a]);
+    EXPECT_GT(none.internal_rms[a], 10.0 * constant.internal_rms[a]);
+    EXPECT_LE(adaptive.internal_rms[a], 0.5);  // 3 % of the 15 N target
+  }
+  EXPECT_EQ(adaptive.ik_failures, 0);
+}
+
+TEST_F(PaperScenario, DeterministicForASeed) {
+  SimOptions o;
+  o.controller = Controller::adaptive;
+  o.seed = 5;
+  const SimMetrics a = run_sim(*cell_, *job_, o).metrics;
+  const SimMetrics b = run_sim(*cell_, *job_, o).metrics;
+  EXPECT_EQ(a.internal_rms, b.internal_rms);
+  EXPECT_EQ(a.torch_seam_error_max, b.torch_seam_error_max);
+  o.seed = 6;
+  const SimMetrics c = run_sim(*cell_, *job_, o).metrics;
+  EXPECT_NE(a.internal_rms, c.internal_rms);  // the noise is seeded
+}
+
+}  // namespace
+}  // namespace coweld::sim
