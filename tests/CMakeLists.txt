@@ -12,6 +12,11 @@ foreach(src IN LISTS test_sources)
   # coweld_board_linux: the Linux port (SocketCAN, ...) is tested natively too.
   target_link_libraries(${name} PRIVATE coweld_host coweld_board_linux GTest::gtest GTest::gtest_main GTest::gmock PkgConfig::KDL_PC coweld_warnings)
   target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+  # The code under test is built as configured (Release: -O3); the test files themselves at
+  # -O1 compile about twice as fast, which keeps a clean CI build short on 2 cores.
+  if(CMAKE_BUILD_TYPE STREQUAL "Release")
+    target_compile_options(${name} PRIVATE -O1)
+  endif()
   target_compile_definitions(${name} PRIVATE COWELD_BIN_DIR="$<TARGET_FILE_DIR:coweld>")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()

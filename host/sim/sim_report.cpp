@@ -90,7 +90,7 @@ std::vector<fs::path> write_sim_report(const SimResult& r, const fs::path& dir) 
     gp << (a ? ", " : "") << "'" << csv.string() << "' every ::1 using 1:" << base_int + 5 * a + 4 << " with lines title '" << names[a] << "'";
   }
   gp << "\n";
-  png("fig19_transfer_deviation.png", "Fig. 19: trajectory deviation of the transfer robots' TCPs");
+  png("fig19_transfer_deviation.png", "Fig. 19: trajectory deviation of the transfer robot TCPs");
   gp << "set ylabel 'm'\nplot ";
   for (std::size_t a = 0; a < n; ++a) {
     for (int k = 0; k < 3; ++k) {

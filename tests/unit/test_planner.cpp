@@ -182,3 +182,29 @@ TEST(Planner, InfeasibleCellNamesRobotSampleAndConstraint) {
 
 }  // namespace
 }  // namespace coweld::plan
+
+namespace coweld::plan {
+namespace {
+
+TEST(Planner, TwoSegmentsWithARepositioningMoveBetween) {
+  CellModel cell = load_cell_file(resolve_cell_file("paper"));
+  cell.process.segments = {SeamSegment{0.0, kPi}, SeamSegment{kPi + 0.5, 2.0 * kPi}};
+  PlanReport rep;
+  PlanOptions o;
+  o.position = Vec3(0.6822, -0.9996, 0.6480);  // the paper cell's GA result
+  const Job job = plan_job(cell, o, rep);
+  int arc_on = 0, arc_off = 0;
+  for (const auto& e : job.events) {
+    arc_on += e.kind == JobEventKind::arc_on;
+    arc_off += e.kind == JobEventKind::arc_off;
+  }
+  EXPECT_EQ(arc_on, 2);
+  EXPECT_EQ(arc_off, 2);
+  // The arc is off (theta NaN) on the move between the segments, and no sample welds the gap.
+  bool gap_welded = false;
+  for (const auto& s : job.samples) gap_welded = gap_welded || (s.theta > kPi + 1e-9 && s.theta < kPi + 0.5 - 1e-9);
+  EXPECT_FALSE(gap_welded);
+}
+
+}  // namespace
+}  // namespace coweld::plan
