@@ -1,0 +1,83 @@
+// One control cycle of the paper cell (3 robots, 18 axes): wrenches to the world, the
+// decomposition, the outer and both inner impedance loops, corrected targets and IK of all
+// three robots, joint limits. Issue goal: <= 10 us median.
+#include "common/cell_file.hpp"
+#include "common/data_paths.hpp"
+#include "common/opw_kinematics.hpp"
+#include "common/workpiece.hpp"
+#include "firmware/control_pipeline.hpp"
+#include "host/plan/planner.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <memory>
+
+namespace {
+
+using namespace coweld;
+
+struct Fixture {
+  CellModel cell = load_cell_file(resolve_cell_file("paper"));
+  Job job;
+  ControlPipeline pipeline;
+  Fixture() {
+    plan::PlanReport rep;
+    plan::PlanOptions o;
+    o.position = Vec3(0.6822, -0.9996, 0.6480);
+    job = plan::plan_job(cell, o, rep);
+    PipelineConfig c;
+    c.robot_count = 3;
+    int t = 0;
+    for (int r = 0; r < 3; ++r) {
+      PipelineRobot& pr = c.robots[static_cast<std::size_t>(r)];
+      pr.model = &cell.robots[static_cast<std::size_t>(r)].model;
+      pr.base = cell.robots[static_cast<std::size_t>(r)].base;
+      pr.transfer = cell.robots[static_cast<std::size_t>(r)].role == RobotRole::transfer;
+      if (pr.transfer) {
+        pr.transfer_index = t++;
+        pr.grip_in_object = cell.robots[static_cast<std::size_t>(r)].grasp->tcp_in_object;
+      }
+    }
+    c.object.mass = job.object.mass;
+    c.object.inertia_body = job.object.inertia;
+    c.com_in_object = job.object.com;
+    c.gains.outer = {job.control.m, job.control.b, job.control.sigma, job.control.lambda};
+    c.gains.inner = {job.control.m_i, job.control.b_i, job.control.sigma, job.control.lambda};
+    c.internal_object[0] = job.robots[0].desired_internal;
+    c.dt = job.header.period;
+    pipeline.configure(c);
+  }
+};
+
+void BM_ControlCycle_PaperCell_3Robots(benchmark::State& state) {
+  static Fixture f;
+  std::array<Joints, kMaxCellRobots> q0{};
+  const std::size_t k0 = 2000;  // a welding sample
+  for (std::size_t r = 0; r < 3; ++r) q0[r] = f.job.samples[k0].robots[r].q;
+  f.pipeline.reset(q0);
+  PipelineSetpoint sp;
+  PipelineMeasurement m;
+  PipelineOutput out;
+  std::size_t k = k0;
+  for (auto _ : state) {
+    const JobSample& s = f.job.samples[k];
+    sp.t_wo = to_pose(s.object.pose);
+    sp.com_velocity = s.object.velocity;
+    sp.com_acceleration = s.object.acceleration;
+    sp.closed_chain = true;
+    sp.internal_scale = 1.0;
+    for (std::size_t r = 0; r < 3; ++r) {
+      sp.q_plan[r] = s.robots[r].q;
+      m.q[r] = s.robots[r].q;
+      m.wrench_tcp[r] << 0.1, -0.2, 14.8, 0.01, 0.0, -0.01;
+    }
+    f.pipeline.step(sp, m, out);
+    benchmark::DoNotOptimize(out.q_cmd.data());
+    if (++k >= k0 + 1000) k = k0;
+  }
+}
+BENCHMARK(BM_ControlCycle_PaperCell_3Robots)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+}  // namespace
+
+BENCHMARK_MAIN();

@@ -1,0 +1,138 @@
+// The shared control cycle: planned targets pass through untouched when the forces are as
+// desired, excess internal force is relieved, and a step allocates nothing.
+#include "alloc_counter.hpp"
+#include "common/cell_file.hpp"
+#include "common/data_paths.hpp"
+#include "common/opw_kinematics.hpp"
+#include "firmware/control_pipeline.hpp"
+#include "host/plan/planner.hpp"
+
+#include <gtest/gtest.h>
+
+#include <memory>
+
+namespace coweld {
+namespace {
+
+class Pipeline : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    cell_ = std::make_unique<CellModel>(load_cell_file(resolve_cell_file("paper")));
+    plan::PlanReport rep;
+    plan::PlanOptions o;
+    o.position = Vec3(0.6822, -0.9996, 0.6480);
+    job_ = std::make_unique<Job>(plan::plan_job(*cell_, o, rep));
+  }
+  static void TearDownTestSuite() {
+    job_.reset();
+    cell_.reset();
+  }
+  void SetUp() override {
+    PipelineConfig c;
+    c.robot_count = 3;
+    int t = 0;
+    for (std::size_t r = 0; r < 3; ++r) {
+      PipelineRobot& pr = c.robots[r];
+      pr.model = &cell_->robots[r].model;
+      pr.base = cell_->robots[r].base;
+      pr.transfer = cell_->robots[r].role == RobotRole::transfer;
+      if (pr.transfer) {
+        pr.transfer_index = t++;
+        pr.grip_in_object = cell_->robots[r].grasp->tcp_in_object;
+      }
+    }
+    c.object.mass = job_->object.mass;
+    c.object.inertia_body = job_->object.inertia;
+    c.com_in_object = job_->object.com;
+    c.gains.outer = {job_->control.m, job_->control.b, job_->control.sigma, job_->control.lambda};
+    c.gains.inner = {job_->control.m_i, job_->control.b_i, job_->control.sigma, job_->control.lambda};
+    c.internal_object[0] = job_->robots[0].desired_internal;
+    c.dt = job_->header.period;
+    ASSERT_TRUE(pipeline_.configure(c));
+    std::array<Joints, kMaxCellRobots> q0{};
+    for (std::size_t r = 0; r < 3; ++r) q0[r] = job_->samples[k0_].robots[r].q;
+    pipeline_.reset(q0);
+  }
+  // Setpoint k and the wrenches that exactly realise the desired distribution there.
+  void setpoint(std::size_t k, PipelineSetpoint& sp, PipelineMeasurement& m, bool desired_forces) {
+    const JobSample& s = job_->samples[k];
+    sp.t_wo = to_pose(s.object.pose);
+    sp.com_velocity = s.object.velocity;
+    sp.com_acceleration = s.object.acceleration;
+    sp.closed_chain = true;
+    sp.internal_scale = 1.0;
+    for (std::size_t r = 0; r < 3; ++r) {
+      sp.q_plan[r] = s.robots[r].q;
+      m.q[r] = s.robots[r].q;
+      m.wrench_tcp[r].setZero();
+    }
+    if (!desired_forces) return;
+    // One cycle with zero wrenches gives the desired split in the terms; feed it back.
+    PipelineOutput probe;
+    ControlPipeline copy = pipeline_;
+    copy.step(sp, m, probe);
+    for (std::size_t r = 0; r < 2; ++r) {
+      const Pose tcp = cell_->robots[r].base * tool_pose(cell_->robots[r].model, m.q[r]);
+      const Vec6 h = block(probe.terms.desired.external, static_cast<int>(r)) + block(probe.terms.desired.internal, static_cast<int>(r));
+      m.wrench_tcp[r] << tcp.linear().transpose() * h.head<3>(), tcp.linear().transpose() * h.tail<3>();
+    }
+  }
+  static std::unique_ptr<CellModel> cell_;
+  static std::unique_ptr<Job> job_;
+  static constexpr std::size_t k0_ = 2000;  // a welding sample
+  ControlPipeline pipeline_;
+};
+std::unique_ptr<CellModel> Pipeline::cell_;
+std::unique_ptr<Job> Pipeline::job_;
+
+TEST_F(Pipeline, DesiredForcesLeaveThePlanUntouched) {
+  PipelineSetpoint sp;
+  PipelineMeasurement m;
+  PipelineOutput out;
+  for (std::size_t k = k0_; k < k0_ + 50; ++k) {
+    setpoint(k, sp, m, true);
+    pipeline_.step(sp, m, out);
+    ASSERT_EQ(out.status, PipelineStatus::kOk) << to_string(out.status);
+    for (std::size_t r = 0; r < 3; ++r) ASSERT_LT((out.q_cmd[r] - sp.q_plan[r]).cwiseAbs().maxCoeff(), 1e-6) << r;
+  }
+  EXPECT_LT(out.outer_offset.norm(), 1e-9);
+}
+
+TEST_F(Pipeline, ExcessInternalForceIsRelieved) {
+  PipelineSetpoint sp;
+  PipelineMeasurement m;
+  PipelineOutput out;
+  Vec3 excess_world = Vec3::Zero();
+  for (std::size_t k = k0_; k < k0_ + 20; ++k) {
+    setpoint(k, sp, m, true);
+    // Robot1 pushes 5 N more along its TCP z than desired, robot2 takes it back: internal.
+    const Pose t1 = cell_->robots[0].base * tool_pose(cell_->robots[0].model, m.q[0]);
+    const Pose t2 = cell_->robots[1].base * tool_pose(cell_->robots[1].model, m.q[1]);
+    excess_world = 5.0 * t1.linear().col(2);
+    m.wrench_tcp[0].head<3>() += t1.linear().transpose() * excess_world;
+    m.wrench_tcp[1].head<3>() -= t2.linear().transpose() * excess_world;
+    pipeline_.step(sp, m, out);
+  }
+  // Robot1's grasp target moved against its excess force, robot2's the other way.
+  EXPECT_LT(out.inner_offset[0].head<3>().dot(excess_world), 0.0);
+  EXPECT_GT(out.inner_offset[1].head<3>().dot(excess_world), 0.0);
+  EXPECT_LT(out.outer_offset.head<3>().norm(), 1e-6);  // a pure internal error moves no object
+}
+
+TEST_F(Pipeline, AllocStepDoesNotAllocate) {
+  PipelineSetpoint sp;
+  PipelineMeasurement m;
+  PipelineOutput out;
+  setpoint(k0_, sp, m, true);
+  m.wrench_tcp[0][2] += 1.0;
+  long allocations = 0;
+  {
+    test::AllocCounter counter;
+    for (int i = 0; i < 1000; ++i) pipeline_.step(sp, m, out);
+    allocations = counter.count();
+  }
+  EXPECT_EQ(allocations, 0);
+}
+
+}  // namespace
+}  // namespace coweld
