@@ -121,7 +121,7 @@ void CellPlant::step_servo(Robot& r, double h) noexcept {
 }
 
 void CellPlant::compute_grasp_wrenches() noexcept {
-  const GraspSpring& g = config_.grasp;
+  const GraspCompliance& g = config_.grasp;
   const Pose obj = object_pose();
   for (auto& r : robots_) {
     if (!r.attached) {
@@ -172,7 +172,7 @@ void CellPlant::substep(double h) noexcept {
   t_ += h;
   if (t_ + 1e-12 >= next_ft_) {
     sample_sensors();
-    next_ft_ += 1.0 / config_.ft.rate_hz;
+    next_ft_ += 1.0 / config_.ft.rate;
   }
 }
 
@@ -183,7 +183,7 @@ void CellPlant::sample_sensors() noexcept {
     Vec6 s;
     s.head<3>() = rt * r.wrench.head<3>();
     s.tail<3>() = rt * r.wrench.tail<3>();
-    for (int i = 0; i < 6; ++i) s[i] += config_.ft.bias[i] + config_.ft.noise_std[i] * gauss_(rng_);
+    for (int i = 0; i < 6; ++i) s[i] += config_.ft.bias[i] + config_.ft.noise[i] * gauss_(rng_);
     r.ft_sum += s;
     ++r.ft_count;
   }

@@ -24,6 +24,7 @@
 //   Gaussian noise; the controller takes the mean of the samples since its last read.
 // Deterministic for a seed.
 
+#include "common/cell_model.hpp"  // GraspCompliance, FtSensorModel: the cell file's own types
 #include "common/robot_model.hpp"
 #include "common/se3.hpp"
 
@@ -36,19 +37,6 @@ namespace coweld::sim {
 struct ServoModel {
   double bandwidth_hz = 50.0;
   double damping = 0.9;
-};
-
-struct GraspSpring {
-  double stiffness = 5e3;            // N/m
-  double rotational_stiffness = 50;  // N m/rad
-  double damping = 50.0;             // N s/m
-  double rotational_damping = 0.5;   // N m s/rad
-};
-
-struct FtNoise {
-  double rate_hz = 1000.0;
-  Vec6 noise_std = Vec6::Zero();
-  Vec6 bias = Vec6::Zero();
 };
 
 /// Force on the object's centre of mass (world): step between step_on and step_off, plus
@@ -75,8 +63,8 @@ struct PlantConfig {
   double substep = 1e-4;  // s
   double command_period = 0.005;  // s, the controller period (servo target ramp)
   ServoModel servo;
-  GraspSpring grasp;
-  FtNoise ft;
+  GraspCompliance grasp;
+  FtSensorModel ft;
   double encoder_resolution = 0.0;  // rad per count; 0 = exact
   DisturbanceForce disturbance;
   double object_mass = 0.0;

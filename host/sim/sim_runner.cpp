@@ -89,6 +89,42 @@ struct Accumulator {
 
 }  // namespace
 
+PipelineConfig pipeline_config(const CellModel& cell, const Job& job, Controller controller) {
+  const std::size_t nr = job.robots.size();
+  if (nr > static_cast<std::size_t>(kMaxCellRobots)) throw std::runtime_error("job has too many robots for the controller");
+  PipelineConfig cfg;
+  cfg.robot_count = static_cast<int>(nr);
+  std::vector<std::size_t> transfer;
+  for (std::size_t r = 0; r < nr; ++r) {
+    const CellRobot* cr = cell.find(job.robots[r].name);
+    if (cr == nullptr) throw std::runtime_error("job robot '" + job.robots[r].name + "' is not in cell '" + cell.name + "'");
+    PipelineRobot& pr = cfg.robots[r];
+    pr.model = &cr->model;
+    pr.base = to_pose(job.robots[r].base);
+    pr.transfer = job.robots[r].role == JobRole::transfer;
+    if (pr.transfer) {
+      if (!cr->grasp) throw std::runtime_error("transfer robot " + cr->name + " has no grasp in the cell");
+      pr.transfer_index = static_cast<int>(transfer.size());
+      pr.grip_in_object = cr->grasp->tcp_in_object;
+      transfer.push_back(r);
+    }
+  }
+  cfg.object.mass = job.object.mass;
+  cfg.object.inertia_body = job.object.inertia;
+  cfg.com_in_object = job.object.com;
+  const ImpedanceGains outer{job.control.m, job.control.b, job.control.sigma, job.control.lambda};
+  const ImpedanceGains inner{job.control.m_i, job.control.b_i, job.control.sigma, job.control.lambda};
+  cfg.gains.outer = gains_for_mode(outer, to_mode(controller));
+  cfg.gains.inner = gains_for_mode(inner, to_mode(controller));
+  cfg.gains.outer_limits.max_offset.head<3>().setConstant(kMaxObjectOffset);
+  cfg.gains.outer_limits.max_rate.head<3>().setConstant(kMaxObjectRate);
+  cfg.gains.inner_limits.max_offset.head<3>().setConstant(kMaxGraspOffset);
+  cfg.gains.inner_limits.max_rate.head<3>().setConstant(kMaxGraspRate);
+  for (std::size_t k = 0; k + 1 < transfer.size(); ++k) cfg.internal_object[k] = job.robots[transfer[k]].desired_internal;
+  cfg.dt = job.header.period;
+  return cfg;
+}
+
 SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) {
   if (job.samples.empty()) throw std::runtime_error("job has no samples");
   const std::size_t nr = job.robots.size();
@@ -129,11 +165,8 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
   pc.substep = opt.substep;
   pc.command_period = dt;
   pc.servo = {cell.sim.servo_bandwidth, cell.sim.servo_damping};
-  pc.grasp = {cell.sim.grasp.stiffness, cell.sim.grasp.rotational_stiffness, cell.sim.grasp.damping,
-              cell.sim.grasp.rotational_damping};
-  pc.ft.rate_hz = cell.sim.ft.rate;
-  pc.ft.noise_std = cell.sim.ft.noise;
-  pc.ft.bias = cell.sim.ft.bias;
+  pc.grasp = cell.sim.grasp;
+  pc.ft = cell.sim.ft;
   pc.encoder_resolution = cell.sim.encoder_resolution;
   const Disturbance& d = cell.sim.disturbance;
   pc.disturbance.step = d.step_force;
@@ -149,29 +182,7 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
   CellPlant plant(pc, setups);
 
   // The controller: nominal bases, the job's gains.
-  PipelineConfig cfg;
-  cfg.robot_count = static_cast<int>(nr);
-  for (std::size_t r = 0; r < nr; ++r) {
-    PipelineRobot& pr = cfg.robots[r];
-    pr.model = &cr[r]->model;
-    pr.base = to_pose(job.robots[r].base);
-    pr.transfer = transfer_of[r] >= 0;
-    pr.transfer_index = transfer_of[r];
-    if (pr.transfer) pr.grip_in_object = cr[r]->grasp->tcp_in_object;
-  }
-  cfg.object.mass = job.object.mass;
-  cfg.object.inertia_body = job.object.inertia;
-  cfg.com_in_object = job.object.com;
-  ImpedanceGains outer{job.control.m, job.control.b, job.control.sigma, job.control.lambda};
-  ImpedanceGains inner{job.control.m_i, job.control.b_i, job.control.sigma, job.control.lambda};
-  cfg.gains.outer = gains_for_mode(outer, to_mode(controller));
-  cfg.gains.inner = gains_for_mode(inner, to_mode(controller));
-  cfg.gains.outer_limits.max_offset.head<3>().setConstant(kMaxObjectOffset);
-  cfg.gains.outer_limits.max_rate.head<3>().setConstant(kMaxObjectRate);
-  cfg.gains.inner_limits.max_offset.head<3>().setConstant(kMaxGraspOffset);
-  cfg.gains.inner_limits.max_rate.head<3>().setConstant(kMaxGraspRate);
-  for (std::size_t k = 0; k + 1 < nt; ++k) cfg.internal_object[k] = job.robots[transfer[k]].desired_internal;
-  cfg.dt = dt;
+  const PipelineConfig cfg = pipeline_config(cell, job, controller);
   ControlPipeline pipeline;
   if (!pipeline.configure(cfg)) throw std::runtime_error("control pipeline rejected the job's configuration");
   std::array<Joints, kMaxCellRobots> q0{};

@@ -17,6 +17,7 @@
 #include "common/cell_model.hpp"
 #include "common/job.hpp"
 #include "common/se3.hpp"
+#include "firmware/control_pipeline.hpp"
 
 #include <filesystem>
 #include <optional>
@@ -79,6 +80,10 @@ struct SimResult {
   SimMetrics metrics;
   std::vector<SimSample> series;
 };
+
+/// The control pipeline's configuration for a job on a cell (robots matched by name, the
+/// controller's nominal bases, the job's gains in the given mode, correction limits).
+PipelineConfig pipeline_config(const CellModel& cell, const Job& job, Controller controller);
 
 /// Runs `job` on the simulated `cell` (robots matched by name; the job's plan, the cell's sim
 /// settings). Throws std::runtime_error when the job and the cell do not match.

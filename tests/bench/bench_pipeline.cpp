@@ -7,6 +7,7 @@
 #include "common/workpiece.hpp"
 #include "firmware/control_pipeline.hpp"
 #include "host/plan/planner.hpp"
+#include "host/sim/sim_runner.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -25,27 +26,7 @@ struct Fixture {
     plan::PlanOptions o;
     o.position = Vec3(0.6822, -0.9996, 0.6480);
     job = plan::plan_job(cell, o, rep);
-    PipelineConfig c;
-    c.robot_count = 3;
-    int t = 0;
-    for (int r = 0; r < 3; ++r) {
-      PipelineRobot& pr = c.robots[static_cast<std::size_t>(r)];
-      pr.model = &cell.robots[static_cast<std::size_t>(r)].model;
-      pr.base = cell.robots[static_cast<std::size_t>(r)].base;
-      pr.transfer = cell.robots[static_cast<std::size_t>(r)].role == RobotRole::transfer;
-      if (pr.transfer) {
-        pr.transfer_index = t++;
-        pr.grip_in_object = cell.robots[static_cast<std::size_t>(r)].grasp->tcp_in_object;
-      }
-    }
-    c.object.mass = job.object.mass;
-    c.object.inertia_body = job.object.inertia;
-    c.com_in_object = job.object.com;
-    c.gains.outer = {job.control.m, job.control.b, job.control.sigma, job.control.lambda};
-    c.gains.inner = {job.control.m_i, job.control.b_i, job.control.sigma, job.control.lambda};
-    c.internal_object[0] = job.robots[0].desired_internal;
-    c.dt = job.header.period;
-    pipeline.configure(c);
+    pipeline.configure(sim::pipeline_config(cell, job, sim::Controller::adaptive));
   }
 };
 

@@ -6,6 +6,7 @@
 #include "common/opw_kinematics.hpp"
 #include "firmware/control_pipeline.hpp"
 #include "host/plan/planner.hpp"
+#include "host/sim/sim_runner.hpp"
 
 #include <gtest/gtest.h>
 
@@ -28,26 +29,10 @@ class Pipeline : public ::testing::Test {
     cell_.reset();
   }
   void SetUp() override {
-    PipelineConfig c;
-    c.robot_count = 3;
-    int t = 0;
-    for (std::size_t r = 0; r < 3; ++r) {
-      PipelineRobot& pr = c.robots[r];
-      pr.model = &cell_->robots[r].model;
-      pr.base = cell_->robots[r].base;
-      pr.transfer = cell_->robots[r].role == RobotRole::transfer;
-      if (pr.transfer) {
-        pr.transfer_index = t++;
-        pr.grip_in_object = cell_->robots[r].grasp->tcp_in_object;
-      }
-    }
-    c.object.mass = job_->object.mass;
-    c.object.inertia_body = job_->object.inertia;
-    c.com_in_object = job_->object.com;
-    c.gains.outer = {job_->control.m, job_->control.b, job_->control.sigma, job_->control.lambda};
-    c.gains.inner = {job_->control.m_i, job_->control.b_i, job_->control.sigma, job_->control.lambda};
-    c.internal_object[0] = job_->robots[0].desired_internal;
-    c.dt = job_->header.period;
+    // The simulator's own set-up; no correction limits, so the law is seen as it is.
+    PipelineConfig c = sim::pipeline_config(*cell_, *job_, sim::Controller::adaptive);
+    c.gains.outer_limits = ImpedanceLimits{};
+    c.gains.inner_limits = ImpedanceLimits{};
     ASSERT_TRUE(pipeline_.configure(c));
     std::array<Joints, kMaxCellRobots> q0{};
     for (std::size_t r = 0; r < 3; ++r) q0[r] = job_->samples[k0_].robots[r].q;
