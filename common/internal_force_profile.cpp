@@ -14,7 +14,9 @@ double internal_force_scale(const InternalForceProfile& p, double t) noexcept {
   const double down = std::clamp((p.release - t) / ramp, 0.0, 1.0);
   double s = std::min(up, down);
   if (t >= p.weld_start && t <= p.weld_end && p.wave_frequency > 0.0) {
-    s *= 1.0 + p.wave_fraction * std::sin(2.0 * kPi * p.wave_frequency * (t - p.weld_start));
+    // The variation fades in and out over one ramp time so the desired force never steps.
+    const double window = std::clamp(std::min(t - p.weld_start, p.weld_end - t) / ramp, 0.0, 1.0);
+    s *= 1.0 + window * p.wave_fraction * std::sin(2.0 * kPi * p.wave_frequency * (t - p.weld_start));
   }
   return s;
 }

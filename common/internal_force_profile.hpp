@@ -4,6 +4,7 @@
 //   grasp  -> ramp from 0 to 1 over `ramp_time` after the grasp,
 //   weld   -> 1 + wave_fraction * sin(2 pi f (t - weld_start)) between weld start and end
 //             (the second reference case: 15 N +- 5 N at 0.2 Hz is wave_fraction 1/3),
+//             the variation faded in and out over one ramp time (no step in the desired force),
 //   release-> ramp from 1 down to 0, reaching 0 at the release (the grippers open unloaded).
 // Outside [grasp, release] it is 0.
 

@@ -292,7 +292,7 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
       InternalStack hi(6 * (static_cast<int>(nt) - 1));
       const double scale = internal_force_scale(profile, row.t);
       for (std::size_t a = 0; a + 1 < nt; ++a) {
-        hi.segment<6>(6 * static_cast<int>(a)) = scale * rotate(t_wo_true.linear(), cfg.internal_object[a]);
+        hi.segment<6>(6 * static_cast<int>(a)) = scale * rotate(to_pose(s.object.pose).linear(), cfg.internal_object[a]);
       }
       distribute(g, Vec6::Zero(), hi, desired);  // only V h_i is used from it
       Vec3 ext = sum_blocks(measured.external).head<3>() - sum_blocks(out.terms.desired.external).head<3>();

@@ -5,7 +5,9 @@
 //
 // Ground truth for the metrics comes from the plant, never from the controller's own view:
 // - internal-force error of transfer robot i: |f of (h_Ir_i - h_Id_i)|, h_Ir the internal part
-//   (Eq. 22) of the TRUE grasp wrenches split with the TRUE levers, h_Id = V h_i the desired;
+//   (Eq. 22) of the TRUE grasp wrenches split with the TRUE levers, h_Id = V h_i the desired,
+//   h_i on the axes of the PLANNED object frame (what the job commands; the controller cannot
+//   know how far the real object is turned by the grasp compliance);
 // - external-force error: |f of (sum_i h_Er_i - sum_i h_Ed_i)| (true wrenches, planned h_m);
 // - object deviation: |true centre of mass - planned centre of mass|;
 // - torch-to-seam error: distance from the torch tip (true TCP + standoff along the torch
