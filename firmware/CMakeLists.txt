@@ -3,5 +3,5 @@
 coweld_component(coweld_firmware_core firmware coweld_common)
 if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/main.cpp")
   add_executable(coweld-fw main.cpp)
-  target_link_libraries(coweld-fw PRIVATE coweld_firmware_core coweld_board_sim coweld_board_linux coweld_warnings)
+  target_link_libraries(coweld-fw PRIVATE coweld_firmware_core coweld_board_sim coweld_board_linux CLI11::CLI11 coweld_warnings)
 endif()
