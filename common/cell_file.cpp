@@ -273,8 +273,8 @@ Vec6 read_non_negative6(const YamlValue& v) {
 }
 
 ControlSettings read_control(const YamlValue& c) {
-  c.allow_keys({"controller", "M", "B", "M_I", "B_I", "sigma", "lambda", "desired_internal_wrench",
-                "internal_ramp_time", "internal_wave"});
+  c.allow_keys({"controller", "M", "B", "M_I", "B_I", "K", "sigma", "sigma_outer", "lambda",
+                "desired_internal_wrench", "internal_ramp_time", "internal_wave"});
   ControlSettings s;
   if (const auto v = c.find("controller")) {
     const std::string k = v->choice({"adaptive", "constant", "none"});
@@ -296,6 +296,9 @@ ControlSettings read_control(const YamlValue& c) {
     }
   }
   if (const auto v = c.find("sigma")) s.sigma = v->non_negative();
+  s.sigma_outer = s.sigma;  // the paper's: one sigma for both loops
+  if (const auto v = c.find("sigma_outer")) s.sigma_outer = v->non_negative();
+  if (const auto v = c.find("K")) s.K = read_non_negative6(*v);
   if (const auto v = c.find("lambda")) s.lambda = v->number_in(1e-4, 0.1);
   if (const auto v = c.find("desired_internal_wrench")) s.desired_internal_wrench = v->vec6();
   if (const auto v = c.find("internal_ramp_time")) s.internal_ramp_time = v->non_negative();

@@ -134,7 +134,16 @@ struct ControlSettings {
   Vec6 B = (Vec6() << 65, 65, 65, 0, 0, 0).finished();    // N s/m / N m s/rad
   Vec6 M_I = (Vec6() << 1, 1, 1, 0, 0, 0).finished();     // inner loop
   Vec6 B_I = (Vec6() << 90, 90, 90, 0, 0, 0).finished();
-  double sigma = 0.01;     // adaptation gain, per sampling period lambda
+  double sigma = 0.01;     // adaptation gain of the inner loops, per sampling period lambda
+  /// Outer loop: adaptation gain and stiffness (not in the paper, whose outer law is the
+  /// inner one with sigma and K = 0). The object hangs free between the grasps, so the
+  /// robots have no authority over the external force at low frequency: a damper-only outer
+  /// loop integrates every force error (sensor noise, small model errors, the disturbance)
+  /// into a drift of the object, and adaptation integrates it twice. Measured on the paper
+  /// scenario: 30-36 mm of drift in 60 s, up to the correction limit. A spring K back to the
+  /// plan and sigma_outer = 0 bound it (yield = force / K).
+  double sigma_outer = 0.01;
+  Vec6 K = Vec6::Zero();   // N/m, N m/rad
   double lambda = 0.005;   // s, the period sigma refers to
   Vec6 desired_internal_wrench = (Vec6() << 0, 0, 15, 0, 0, 0).finished();  // N, N m
   double internal_ramp_time = 1.0;   // s, grasp ramp of the internal wrench from 0

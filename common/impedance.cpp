@@ -53,6 +53,7 @@ ImpedanceGains gains_for_mode(const ImpedanceGains& g, ImpedanceMode mode) noexc
     case ImpedanceMode::kNone:
       out.m.setZero();
       out.b.setZero();
+      out.k.setZero();
       out.sigma = 0.0;
       break;
     case ImpedanceMode::kConstant:
@@ -67,7 +68,8 @@ ImpedanceGains gains_for_mode(const ImpedanceGains& g, ImpedanceMode mode) noexc
 ImpedanceStatus check(const ImpedanceGains& g, const ImpedanceLimits& l) noexcept {
   if (!std::isfinite(g.sigma) || g.sigma < 0.0) return ImpedanceStatus::kBadGains;
   for (int j = 0; j < 6; ++j) {
-    if (!std::isfinite(g.m[j]) || !std::isfinite(g.b[j]) || g.m[j] < 0.0 || g.b[j] < 0.0) {
+    if (!std::isfinite(g.m[j]) || !std::isfinite(g.b[j]) || g.m[j] < 0.0 || g.b[j] < 0.0 ||
+        !std::isfinite(g.k[j]) || g.k[j] < 0.0) {
       return ImpedanceStatus::kBadGains;
     }
     if (g.m[j] > 0.0 && g.b[j] == 0.0) return ImpedanceStatus::kBadGains;
@@ -112,8 +114,9 @@ ImpedanceState impedance_step(const ImpedanceGains& g, const ImpedanceLimits& l,
     const double b = g.b[j];
 
     // Semi-implicit Euler: the new rate from the law, then the position with the new rate.
-    double v = m > 0.0 ? s.e_dot[j] + dt * (f - b * (s.e_dot[j] + s.phi[j])) / m
-                       : f / b - s.phi[j];
+    const double fs = f - g.k[j] * s.e[j];  // the optional spring back to the plan
+    double v = m > 0.0 ? s.e_dot[j] + dt * (fs - b * (s.e_dot[j] + s.phi[j])) / m
+                       : fs / b - s.phi[j];
     int held = 0;  // +1 / -1: held at the upper / lower limit this period
     const double vmax = l.max_rate[j];
     if (v > vmax) {

@@ -54,6 +54,10 @@ struct ImpedanceGains {
   Vec6 b = Vec6::Zero();
   double sigma = 0.0;
   double lambda = 0.005;
+  /// Optional stiffness (N/m, N m/rad) pulling the correction back to the plan:
+  /// M e_ddot + B (e_dot + Phi) + K e = F. Not in the paper (K = 0 is its law); see
+  /// ControlSettings::K in cell_model.hpp for why the outer loop needs it.
+  Vec6 k = Vec6::Zero();
 };
 
 /// Per-axis limits on the correction (m or rad, m/s or rad/s). Infinity = no limit.

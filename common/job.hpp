@@ -110,6 +110,13 @@ struct JobControl {
   Vec6 m_i = Vec6::Zero();
   Vec6 b_i = Vec6::Zero();
   Vec6 desired_external = Vec6::Zero();  // h_Ed at the centre of mass, world axes
+  double sigma_outer = 0.01;  // outer loop's adaptation gain per lambda (cell_model.hpp)
+  Vec6 k = Vec6::Zero();      // outer loop's stiffness back to the plan
+  // Desired internal wrench profile (internal_force_profile.hpp): grasp ramp time, and the
+  // relative amplitude and frequency of its variation while welding.
+  double internal_ramp_time = 1.0;
+  double internal_wave_fraction = 0.0;
+  double internal_wave_frequency = 0.0;
   JobForceLimits limits;
 };
 

@@ -489,6 +489,11 @@ bool check_file(std::span<const std::uint8_t> bytes, JobResult& r, Layout& layou
       return false;
     if (!c.vec_in<6>(o + L::kControlLimitExternal, w, "limits.external_error", 1e-12, kInf))
       return false;
+    if (!c.vec_in<1>(o + L::kControlSigmaOuter, w, "sigma_outer", 0.0, kInf)) return false;
+    if (!c.vec_in<6>(o + L::kControlK, w, "k", 0.0, kInf)) return false;
+    if (!c.vec_in<1>(o + L::kControlRampTime, w, "internal_ramp_time", 0.0, 3600.0)) return false;
+    if (!c.vec_in<1>(o + L::kControlWaveFraction, w, "internal_wave_fraction", 0.0, 1.0)) return false;
+    if (!c.vec_in<1>(o + L::kControlWaveFrequency, w, "internal_wave_frequency", 0.0, 100.0)) return false;
   }
 
   std::uint32_t previous_event_sample = 0;
@@ -665,6 +670,11 @@ JobControl JobView::control() const noexcept {
   v.limits.contact = ld_vec<6>(o + L::kControlLimitContact);
   v.limits.internal_error = ld_vec<6>(o + L::kControlLimitInternal);
   v.limits.external_error = ld_vec<6>(o + L::kControlLimitExternal);
+  v.sigma_outer = ld_f64(o + L::kControlSigmaOuter);
+  v.k = ld_vec<6>(o + L::kControlK);
+  v.internal_ramp_time = ld_f64(o + L::kControlRampTime);
+  v.internal_wave_fraction = ld_f64(o + L::kControlWaveFraction);
+  v.internal_wave_frequency = ld_f64(o + L::kControlWaveFrequency);
   return v;
 }
 
@@ -877,6 +887,11 @@ std::vector<std::uint8_t> encode_job_unchecked(const Job& job) {
   w.vec(ct.limits.contact);
   w.vec(ct.limits.internal_error);
   w.vec(ct.limits.external_error);
+  w.f64(ct.sigma_outer);
+  w.vec(ct.k);
+  w.f64(ct.internal_ramp_time);
+  w.f64(ct.internal_wave_fraction);
+  w.f64(ct.internal_wave_frequency);
   w.end_section();
 
   w.begin_section("EVNT", events * L::kEventSize);

@@ -24,9 +24,10 @@
 //                      (poses), lower[6], upper[6], max_velocity[6], max_acceleration[6],
 //                      home[6], desired_internal[6]
 //     OBJT  104 bytes: mass, com[3], inertia[9] (row-major)
-//     CTRL  408 bytes: u8 mode, 7 x u8 0, lambda, sigma, m[6], b[6], m_i[6], b_i[6],
+//     CTRL  488 bytes: u8 mode, 7 x u8 0, lambda, sigma, m[6], b[6], m_i[6], b_i[6],
 //                      desired_external[6], limits: contact[6], internal_error[6],
-//                      external_error[6]
+//                      external_error[6], sigma_outer, k[6], internal_ramp_time,
+//                      internal_wave_fraction, internal_wave_frequency
 //     EVNT  event_count * 8: u32 sample, u16 robot, u8 kind, u8 0
 //     SMPL  sample_count * (168 + 152 * robot_count): t, theta, object pose, velocity[6],
 //                      acceleration[6], then per robot q[6], qd[6], tool pose
@@ -127,7 +128,12 @@ inline constexpr std::size_t kControlDesiredExternal = 216;
 inline constexpr std::size_t kControlLimitContact = 264;
 inline constexpr std::size_t kControlLimitInternal = 312;
 inline constexpr std::size_t kControlLimitExternal = 360;
-inline constexpr std::size_t kControlSize = 408;
+inline constexpr std::size_t kControlSigmaOuter = 408;
+inline constexpr std::size_t kControlK = 416;
+inline constexpr std::size_t kControlRampTime = 464;
+inline constexpr std::size_t kControlWaveFraction = 472;
+inline constexpr std::size_t kControlWaveFrequency = 480;
+inline constexpr std::size_t kControlSize = 488;
 
 // EVNT record
 inline constexpr std::size_t kEventSample = 0;

@@ -122,7 +122,16 @@ control:
   B:   [65, 65, 65, 0, 0, 0]
   M_I: [1, 1, 1, 0, 0, 0]
   B_I: [90, 90, 90, 0, 0, 0]
-  sigma: 0.01                    # per sampling period lambda
+  sigma: 0.01                    # per sampling period lambda (the inner loops)
+  # The outer loop, changed from the paper (whose outer law has sigma and no stiffness): the
+  # object hangs free between the grasps, so moving it does not change the external force the
+  # robots measure. A damper-only outer loop integrates every external force error (the
+  # disturbance, sensor noise, small model errors) into a drift; measured here, 30 mm within
+  # 60 s up to the correction limit, 36 mm with adaptation, which integrates it twice. A spring
+  # back to the plan with no adaptation bounds the yield to force / K: 7.9 mm max for the 7 N
+  # disturbance with K = 2000 N/m (see common/cell_model.hpp, ControlSettings::K).
+  sigma_outer: 0
+  K: [2000, 2000, 2000, 0, 0, 0]
   lambda: 0.005
   desired_internal_wrench: [0, 0, 15, 0, 0, 0]  # 15 N squeeze along z (paper Section 5.1)
   internal_ramp_time: 1.0        # grasp: ramp from 0 to 15 N in 1 s (ASSUMED)

@@ -315,6 +315,14 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
   job.control.b = c.B;
   job.control.m_i = c.M_I;
   job.control.b_i = c.B_I;
+  job.control.sigma_outer = c.sigma_outer;
+  job.control.k = c.K;
+  job.control.internal_ramp_time = c.internal_ramp_time;
+  {
+    const double h = c.desired_internal_wrench.norm();
+    job.control.internal_wave_fraction = h > 0.0 ? std::min(1.0, c.internal_wave_amplitude.norm() / h) : 0.0;
+    job.control.internal_wave_frequency = c.internal_wave_frequency;
+  }
 
   job.samples.resize(ns);
   for (std::size_t k = 0; k < ns; ++k) {

@@ -112,7 +112,7 @@ PipelineConfig pipeline_config(const CellModel& cell, const Job& job, Controller
   cfg.object.mass = job.object.mass;
   cfg.object.inertia_body = job.object.inertia;
   cfg.com_in_object = job.object.com;
-  const ImpedanceGains outer{job.control.m, job.control.b, job.control.sigma, job.control.lambda};
+  const ImpedanceGains outer{job.control.m, job.control.b, job.control.sigma_outer, job.control.lambda, job.control.k};
   const ImpedanceGains inner{job.control.m_i, job.control.b_i, job.control.sigma, job.control.lambda};
   cfg.gains.outer = gains_for_mode(outer, to_mode(controller));
   cfg.gains.inner = gains_for_mode(inner, to_mode(controller));
@@ -195,12 +195,9 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
   profile.release = event_time(job, JobEventKind::release, false);
   profile.weld_start = event_time(job, JobEventKind::arc_on, false);
   profile.weld_end = event_time(job, JobEventKind::arc_off, true);
-  profile.ramp_time = cell.control.internal_ramp_time;
-  {
-    const double h = job.robots.empty() ? 0.0 : cell.control.desired_internal_wrench.norm();
-    profile.wave_fraction = h > 0.0 ? cell.control.internal_wave_amplitude.norm() / h : 0.0;
-    profile.wave_frequency = cell.control.internal_wave_frequency;
-  }
+  profile.ramp_time = job.control.internal_ramp_time;
+  profile.wave_fraction = job.control.internal_wave_fraction;
+  profile.wave_frequency = job.control.internal_wave_frequency;
   if (std::isnan(profile.grasp) || std::isnan(profile.release) || std::isnan(profile.weld_start)) {
     throw std::runtime_error("job has no grasp, arc_on or release event");
   }

@@ -603,3 +603,48 @@ TEST(ImpedanceAlloc, FixedMaxSizeMatricesDoNotAllocate) {
 
 }  // namespace
 }  // namespace coweld
+
+namespace coweld {
+namespace {
+
+// The optional stiffness K (not in the paper): M e'' + B e' + K e = F settles at F / K, and the
+// discrete loop follows the continuous one (a damped oscillator, closed form).
+TEST(ImpedanceStiffness, StepSettlesAtForceOverStiffnessLikeTheClosedForm) {
+  ImpedanceGains g;
+  g.m << 1, 1, 1, 0, 0, 0;
+  g.b << 65, 65, 65, 0, 0, 0;
+  g.k << 2000, 2000, 2000, 0, 0, 0;
+  const double dt = 1e-4, F = 7.0;
+  Vec6 f = Vec6::Zero();
+  f[0] = F;
+  ImpedanceState s;
+  // Continuous: wn = sqrt(K/M), zeta = B / (2 sqrt(K M)) ~ 0.727 (under-damped).
+  const double wn = std::sqrt(2000.0), zeta = 65.0 / (2.0 * std::sqrt(2000.0));
+  const double wd = wn * std::sqrt(1.0 - zeta * zeta);
+  double worst = 0.0;
+  for (int k = 1; k <= 20000; ++k) {
+    s = impedance_step(g, s, f, dt);
+    const double t = k * dt;
+    const double closed = F / 2000.0 * (1.0 - std::exp(-zeta * wn * t) *
+                                                  (std::cos(wd * t) + zeta / std::sqrt(1.0 - zeta * zeta) * std::sin(wd * t)));
+    worst = std::max(worst, std::abs(s.e[0] - closed));
+  }
+  EXPECT_LT(worst, 2e-3 * F / 2000.0);  // semi-implicit Euler at 0.1 ms
+  EXPECT_NEAR(s.e[0], F / 2000.0, 1e-9);
+  EXPECT_EQ(s.e[3], 0.0);  // rotation axes stay non-compliant
+}
+
+TEST(ImpedanceStiffness, NegativeOrNonFiniteStiffnessIsRejected) {
+  ImpedanceGains g = paper_outer_gains();
+  g.k[0] = -1.0;
+  EXPECT_EQ(check(g, ImpedanceLimits{}), ImpedanceStatus::kBadGains);
+  g.k[0] = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(check(g, ImpedanceLimits{}), ImpedanceStatus::kBadGains);
+  g.k[0] = 0.0;
+  EXPECT_EQ(check(g, ImpedanceLimits{}), ImpedanceStatus::kOk);
+  g.k[0] = 500.0;
+  EXPECT_EQ(gains_for_mode(g, ImpedanceMode::kNone).k.norm(), 0.0);
+}
+
+}  // namespace
+}  // namespace coweld

@@ -108,6 +108,11 @@ Job make_job(int robot_count, int sample_count, std::uint64_t seed = 7) {
   c.m_i << 1, 1, 1, 0, 0, 0;
   c.b_i << 90, 90, 90, 0, 0, 0;
   c.sigma = 0.01;
+  c.sigma_outer = 0.002;
+  c.k << 800.0, 900.0, 1000.0, 0.0, 0.0, 0.0;
+  c.internal_ramp_time = 1.5;
+  c.internal_wave_fraction = 0.25;
+  c.internal_wave_frequency = 0.2;
   c.lambda = 0.005;
   c.desired_external << u(rng), -u(rng), 0.0, 0.0, 0.0, 0.01 * u(rng);
 
@@ -209,6 +214,11 @@ void expect_same_control(const JobControl& a, const JobControl& b) {
   EXPECT_TRUE(same(a.limits.contact, b.limits.contact));
   EXPECT_TRUE(same(a.limits.internal_error, b.limits.internal_error));
   EXPECT_TRUE(same(a.limits.external_error, b.limits.external_error));
+  EXPECT_TRUE(same(a.sigma_outer, b.sigma_outer));
+  EXPECT_TRUE(same(a.k, b.k));
+  EXPECT_TRUE(same(a.internal_ramp_time, b.internal_ramp_time));
+  EXPECT_TRUE(same(a.internal_wave_fraction, b.internal_wave_fraction));
+  EXPECT_TRUE(same(a.internal_wave_frequency, b.internal_wave_frequency));
 }
 
 void expect_same_object(const JobObject& a, const JobObject& b) {
@@ -264,7 +274,7 @@ std::size_t sample_bytes(std::size_t robots) { return 21 * 8 + robots * 19 * 8; 
 std::size_t head_payload() { return 16 + 16; }
 std::size_t robots_payload() { return head_payload() + 200 + 16; }
 std::size_t events_payload(std::size_t robots) {
-  return robots_payload() + robots * 528 + 16 + 104 + 16 + 408 + 16;
+  return robots_payload() + robots * 528 + 16 + 104 + 16 + 488 + 16;
 }
 std::size_t samples_payload(std::size_t robots, std::size_t events) {
   return events_payload(robots) + events * 8 + 16;
@@ -311,7 +321,7 @@ TEST(JobFormat, RoundTripIsBitExact) {
   const Job job = make_job(3, 4000);
   const Bytes bytes = encode_job(job);
   EXPECT_EQ(bytes.size(),
-            16 + 6 * 16 + 200 + 3 * 528 + 104 + 408 + 7 * 8 + 4000 * sample_bytes(3) + 4);
+            16 + 6 * 16 + 200 + 3 * 528 + 104 + 488 + 7 * 8 + 4000 * sample_bytes(3) + 4);
   EXPECT_EQ(bytes.size(), job_layout::file_size(3, 4000, 7));
   const Job back = decode_job(bytes);
   expect_same_job(job, back);
