@@ -69,3 +69,31 @@ TEST_F(PaperScenario, DeterministicForASeed) {
 
 }  // namespace
 }  // namespace coweld::sim
+
+namespace coweld::sim {
+namespace {
+
+// The second reference case (SPEC section 6): the desired internal force varies while welding
+// (15 N +- 5 N at 0.2 Hz). Constant impedance lags it by about B_I r / k; the adaptive term
+// integrates that error away, so adaptive must come out ahead here (measured: 0.073 N vs
+// 0.093 N RMS with the cell's seed; the static case is noise-limited and shows no ordering).
+TEST(PaperWaveScenario, AdaptiveTracksAVaryingInternalForceBetterThanConstant) {
+  const CellModel cell = load_cell_file(resolve_cell_file("paper-wave"));
+  plan::PlanReport rep;
+  plan::PlanOptions po;
+  po.position = Vec3(0.6822, -0.9996, 0.6480);  // the paper cell's GA result
+  const Job job = plan::plan_job(cell, po, rep);
+  SimOptions o;
+  o.controller = Controller::constant;
+  const SimMetrics constant = run_sim(cell, job, o).metrics;
+  o.controller = Controller::adaptive;
+  const SimMetrics adaptive = run_sim(cell, job, o).metrics;
+  std::printf("wave case: constant %.4f N, adaptive %.4f N RMS\n", constant.internal_rms[0], adaptive.internal_rms[0]);
+  for (std::size_t a = 0; a < 2; ++a) {
+    EXPECT_LT(adaptive.internal_rms[a], constant.internal_rms[a]);
+    EXPECT_LE(adaptive.internal_rms[a], 0.5);
+  }
+}
+
+}  // namespace
+}  // namespace coweld::sim
