@@ -125,6 +125,13 @@ PipelineConfig pipeline_config(const CellModel& cell, const Job& job, Controller
   return cfg;
 }
 
+void set_planned_motion(const JobSample& s, PipelineSetpoint& sp) noexcept {
+  sp.t_wo = to_pose(s.object.pose);
+  sp.com_velocity = s.object.velocity;
+  sp.com_acceleration = s.object.acceleration;
+  for (std::size_t r = 0; r < s.robots.size() && r < sp.q_plan.size(); ++r) sp.q_plan[r] = s.robots[r].q;
+}
+
 SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) {
   if (job.samples.empty()) throw std::runtime_error("job has no samples");
   const std::size_t nr = job.robots.size();
@@ -236,13 +243,10 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
     for (const auto r : transfer) all_attached = all_attached && plant.attached(static_cast<int>(r));
     if (all_attached && plant.fixture() && s.t >= profile.grasp) plant.set_fixture(false);
 
-    sp.t_wo = to_pose(s.object.pose);
-    sp.com_velocity = s.object.velocity;
-    sp.com_acceleration = s.object.acceleration;
+    set_planned_motion(s, sp);
     sp.closed_chain = all_attached && s.t >= profile.grasp && s.t < profile.release;
     sp.internal_scale = internal_force_scale(profile, s.t);
     for (std::size_t r = 0; r < nr; ++r) {
-      sp.q_plan[r] = s.robots[r].q;
       meas.q[r] = plant.encoder(static_cast<int>(r));
       Vec6 ft;
       if (plant.read_ft(static_cast<int>(r), ft) > 0) last_ft[r] = ft;

@@ -87,6 +87,10 @@ struct SimResult {
 /// controller's nominal bases, the job's gains in the given mode, correction limits).
 PipelineConfig pipeline_config(const CellModel& cell, const Job& job, Controller controller);
 
+/// The planned part of a setpoint from a job sample: object pose and centre-of-mass motion,
+/// every robot's planned joints. closed_chain and internal_scale are the caller's.
+void set_planned_motion(const JobSample& s, PipelineSetpoint& sp) noexcept;
+
 /// Runs `job` on the simulated `cell` (robots matched by name; the job's plan, the cell's sim
 /// settings). Throws std::runtime_error when the job and the cell do not match.
 SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& options);

@@ -42,13 +42,10 @@ void BM_ControlCycle_PaperCell_3Robots(benchmark::State& state) {
   std::size_t k = k0;
   for (auto _ : state) {
     const JobSample& s = f.job.samples[k];
-    sp.t_wo = to_pose(s.object.pose);
-    sp.com_velocity = s.object.velocity;
-    sp.com_acceleration = s.object.acceleration;
+    sim::set_planned_motion(s, sp);
     sp.closed_chain = true;
     sp.internal_scale = 1.0;
     for (std::size_t r = 0; r < 3; ++r) {
-      sp.q_plan[r] = s.robots[r].q;
       m.q[r] = s.robots[r].q;
       m.wrench_tcp[r] << 0.1, -0.2, 14.8, 0.01, 0.0, -0.01;
     }

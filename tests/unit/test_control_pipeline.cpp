@@ -41,13 +41,10 @@ class Pipeline : public ::testing::Test {
   // Setpoint k and the wrenches that exactly realise the desired distribution there.
   void setpoint(std::size_t k, PipelineSetpoint& sp, PipelineMeasurement& m, bool desired_forces) {
     const JobSample& s = job_->samples[k];
-    sp.t_wo = to_pose(s.object.pose);
-    sp.com_velocity = s.object.velocity;
-    sp.com_acceleration = s.object.acceleration;
+    sim::set_planned_motion(s, sp);
     sp.closed_chain = true;
     sp.internal_scale = 1.0;
     for (std::size_t r = 0; r < 3; ++r) {
-      sp.q_plan[r] = s.robots[r].q;
       m.q[r] = s.robots[r].q;
       m.wrench_tcp[r].setZero();
     }
