@@ -84,6 +84,19 @@ bool follow(const RobotModel& model, std::span<const Pose> targets, const Joints
 
 }  // namespace
 
+TrackResult track_from(const RobotModel& model, std::span<const Pose> targets, const Joints& start,
+                       const TrackOptions& o) {
+  TrackResult r;
+  if (targets.empty()) {
+    r.ok = true;
+    return r;
+  }
+  r.ok = follow(model, targets, start, o, r);
+  if (r.ok) r.fail_sample = -1;
+  else r.q.clear();
+  return r;
+}
+
 TrackResult track_ik(const RobotModel& model, std::span<const Pose> targets, const Joints& seed,
                      const TrackOptions& o) {
   TrackResult best_failure;

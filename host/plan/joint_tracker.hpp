@@ -49,6 +49,11 @@ struct TrackResult {
 TrackResult track_ik(const RobotModel& model, std::span<const Pose> tool_targets,
                      const Joints& seed, const TrackOptions& options);
 
+/// As track_ik(), but from a given solution `start` of the first target (no search over
+/// starts): for moves that must join an already planned motion exactly.
+TrackResult track_from(const RobotModel& model, std::span<const Pose> tool_targets, const Joints& start,
+                       const TrackOptions& options);
+
 /// The largest ratio |q(k) - q(k-1)| / (max_velocity dt) over samples and joints, and where.
 struct SpeedUse {
   double ratio = 0.0;

@@ -108,18 +108,13 @@ std::vector<Joints> straight_approach(const CellRobot& r, const Pose& at, const 
   TrackOptions o;
   o.margins = margins;
   o.dt = dt;
-  o.max_starts = 1;
-  // Start exactly from the weld's own solution: track from q_at outwards.
-  std::vector<Joints> q{q_at};
-  Joints prev = q_at;
-  for (std::size_t k = 1; k < targets.size(); ++k) {
-    Joints next;
-    if (!ik_nearest_same_branch(r.model, targets[k], prev, next)) {
-      throw PlanError({r.name, phase, static_cast<int>(k), -1, "no IK solution on the weld's branch for the straight move along the tool axis"});
-    }
-    q.push_back(next);
-    prev = next;
+  // Start exactly from the weld's own solution and track outwards: the same branch, the
+  // same singularity margins and speed check as the weld itself.
+  TrackResult tr = track_from(r.model, targets, q_at, o);
+  if (!tr.ok) {
+    throw PlanError({r.name, phase, tr.fail_sample, tr.fail_joint, tr.reason + " (straight move along the tool axis)"});
   }
+  std::vector<Joints> q = std::move(tr.q);
   std::reverse(q.begin(), q.end());
   return q;  // backed-off pose first, q_at last
 }
