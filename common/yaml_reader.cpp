@@ -290,15 +290,28 @@ Joints YamlValue::joints() const {
 
 // --- shared readers -------------------------------------------------------------------------
 
+namespace {
+
+// `key_deg` (degrees) or `key` (radians), never both.
+struct AngleKeys {
+  std::optional<YamlValue> deg;
+  std::optional<YamlValue> rad;
+};
+AngleKeys find_angle_keys(const YamlValue& map, std::string_view key) {
+  const std::string deg_key = std::string(key) + "_deg";
+  AngleKeys k{map.find(deg_key), map.find(key)};
+  if (k.deg && k.rad) {
+    k.rad->fail("give either '" + deg_key + "' (degrees) or '" + std::string(key) +
+                "' (radians), not both");
+  }
+  return k;
+}
+
+}  // namespace
+
 std::optional<std::vector<double>> find_angles(const YamlValue& map, std::string_view key,
                                                std::size_t n) {
-  const std::string deg_key = std::string(key) + "_deg";
-  const auto deg = map.find(deg_key);
-  const auto rad = map.find(key);
-  if (deg && rad) {
-    rad->fail("give either '" + deg_key + "' (degrees) or '" + std::string(key) +
-              "' (radians), not both");
-  }
+  const auto [deg, rad] = find_angle_keys(map, key);
   if (deg) {
     auto v = deg->numbers(n);
     for (auto& x : v) x = deg2rad(x);
@@ -318,13 +331,7 @@ std::vector<double> read_angles(const YamlValue& map, std::string_view key, std:
 }
 
 std::optional<double> find_angle(const YamlValue& map, std::string_view key) {
-  const std::string deg_key = std::string(key) + "_deg";
-  const auto deg = map.find(deg_key);
-  const auto rad = map.find(key);
-  if (deg && rad) {
-    rad->fail("give either '" + deg_key + "' (degrees) or '" + std::string(key) +
-              "' (radians), not both");
-  }
+  const auto [deg, rad] = find_angle_keys(map, key);
   if (deg) return deg2rad(deg->number());
   if (rad) return rad->number();
   return std::nullopt;

@@ -107,6 +107,31 @@ void read_records(std::ifstream& in, const std::filesystem::path& file, std::siz
   }
 }
 
+// ASCII records after a header (PCD and PLY alike): `count` non-empty lines of at least
+// `width` numbers, x y z in the given columns. `n` is the line counter, advanced.
+void read_ascii_records(std::ifstream& in, const std::filesystem::path& file, std::size_t& n, std::size_t count,
+                        std::size_t width, const std::array<std::size_t, 3>& column, const char* what,
+                        PointCloud& cloud) {
+  std::string line;
+  std::size_t read = 0;
+  while (read < count && std::getline(in, line)) {
+    ++n;
+    const auto w = words(line);
+    if (w.empty()) continue;
+    if (w.size() < width) {
+      fail(file, line_at(n), "expected " + std::to_string(width) + " " + what + " values, got " + std::to_string(w.size()));
+    }
+    // "nan" is a valid value: stod accepts it, push_finite drops the point.
+    push_finite(cloud, to_number(file, n, w[column[0]]), to_number(file, n, w[column[1]]),
+                to_number(file, n, w[column[2]]));
+    ++read;
+  }
+  if (read < count) {
+    fail(file, line_at(n), std::string(what) + " data ends after " + std::to_string(read) + " of " +
+                               std::to_string(count) + " points");
+  }
+}
+
 std::string lower(std::string s) {
   std::transform(s.begin(), s.end(), s.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
@@ -210,18 +235,7 @@ PointCloud read_pcd(const std::filesystem::path& file) {
   PointCloud cloud;
   cloud.reserve(points);
   if (data == "ascii") {
-    std::size_t read = 0;
-    while (read < points && std::getline(in, line)) {
-      ++n;
-      const auto w = words(line);
-      if (w.empty()) continue;
-      if (w.size() < col) fail(file, line_at(n), "expected " + std::to_string(col) + " values, got " + std::to_string(w.size()));
-      // "nan" is a valid PCD value: stod accepts it, push_finite drops the point.
-      push_finite(cloud, to_number(file, n, w[column[0]]), to_number(file, n, w[column[1]]),
-                  to_number(file, n, w[column[2]]));
-      ++read;
-    }
-    if (read < points) fail(file, line_at(n), "ASCII data ends after " + std::to_string(read) + " of " + std::to_string(points) + " points");
+    read_ascii_records(in, file, n, points, col, column, "point", cloud);
   } else if (data == "binary") {
     read_records(in, file, points, offset, xyz, cloud);
   } else {
@@ -327,17 +341,7 @@ PointCloud read_ply(const std::filesystem::path& file) {
   cloud.reserve(vertex_count);
   if (ascii) {
     for (std::size_t i = 0; i < skip_lines; ++i) next_line();
-    std::size_t read = 0;
-    while (read < vertex_count && std::getline(in, line)) {
-      ++n;
-      const auto w = words(line);
-      if (w.empty()) continue;
-      if (w.size() < vertex_column) fail(file, line_at(n), "expected " + std::to_string(vertex_column) + " vertex values, got " + std::to_string(w.size()));
-      push_finite(cloud, to_number(file, n, w[column[0]]), to_number(file, n, w[column[1]]),
-                  to_number(file, n, w[column[2]]));
-      ++read;
-    }
-    if (read < vertex_count) fail(file, line_at(n), "vertex data ends after " + std::to_string(read) + " of " + std::to_string(vertex_count) + " vertices");
+    read_ascii_records(in, file, n, vertex_count, vertex_column, column, "vertex", cloud);
   } else {
     if (skip_has_list) fail(file, byte_at(in.tellg()), "binary PLY with list elements before the vertex element is not supported");
     in.seekg(static_cast<std::streamoff>(skip_bytes), std::ios::cur);
