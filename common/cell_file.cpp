@@ -393,6 +393,17 @@ Obstacle read_obstacle(const YamlValue& o) {
   return ob;
 }
 
+CollisionSettings read_collision(const YamlValue& m) {
+  m.allow_keys({"unknown", "margin", "workpiece_margin", "gripper_radius", "torch_radius"});
+  CollisionSettings c;
+  if (const auto v = m.find("unknown")) c.unknown_is_occupied = v->choice({"occupied", "free"}) == "occupied";
+  if (const auto v = m.find("margin")) c.margin = v->non_negative();
+  if (const auto v = m.find("workpiece_margin")) c.workpiece_margin = v->non_negative();
+  if (const auto v = m.find("gripper_radius")) c.gripper_radius = v->positive();
+  if (const auto v = m.find("torch_radius")) c.torch_radius = v->positive();
+  return c;
+}
+
 bool is_identity(const Pose& p) {
   return p.translation().norm() < 1e-9 && (p.linear() - Mat3::Identity()).norm() < 1e-9;
 }
@@ -401,7 +412,7 @@ bool is_identity(const Pose& p) {
 
 CellModel read_cell(const YamlValue& root, const fs::path& cell_dir) {
   root.allow_keys({"format", "name", "description", "world_frame", "robots", "workpiece", "process",
-                   "planner", "control", "sim", "bounds", "obstacles"});
+                   "planner", "control", "sim", "bounds", "obstacles", "collision"});
   require_format(root, "coweld-cell/1");
   CellModel cell;
   cell.format = "coweld-cell/1";
@@ -449,6 +460,7 @@ CellModel read_cell(const YamlValue& root, const fs::path& cell_dir) {
   if (const auto list = root.find("obstacles")) {
     for (const auto& o : list->items()) cell.obstacles.push_back(read_obstacle(o));
   }
+  if (const auto c = root.find("collision")) cell.collision = read_collision(*c);
   return cell;
 }
 

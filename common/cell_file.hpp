@@ -5,7 +5,7 @@
 // Format `coweld-cell/1`. SI units; keys ending in _deg are degrees, _mm_s mm/s and so on as
 // the key says; see data/cells/paper.yaml for a commented example of every key. Top level:
 //   format, name, description, world_frame, robots, workpiece   (required)
-//   process, planner, control, sim, bounds, obstacles            (optional, paper defaults)
+//   process, planner, control, sim, bounds, obstacles, collision (optional, paper defaults)
 // Each robot: name, model, role (transfer|welding), base {position, rpy_deg}, home_deg (6),
 // tool {position, rpy_deg} (optional), grasp (transfer robots: {pipe: a|b, end: "+"|"-",
 // roll_deg} or {pose: {position, rpy_deg}}, the TCP in the object frame), can_bus, ft_sensor.

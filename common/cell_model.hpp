@@ -210,6 +210,19 @@ struct CellBounds {
   Vec3 max{2.0, 1.0, 2.0};
 };
 
+/// Collision-check settings (cell file key `collision`, optional; host/map/cell_check.hpp).
+struct CollisionSettings {
+  /// Map voxels inside the bounds that no primitive or scan observed count as occupied
+  /// (DESIGN.md "Maps"); file: unknown: occupied | free.
+  bool unknown_is_occupied = true;
+  double margin = 0.0;              // m; links and tools closer than this to the map or another
+                                    // robot (or to themselves) collide
+  double workpiece_margin = 0.003;  // m; the same against the two pipes
+  /// Tools as capsules from the mechanical flange to the TCP (rounded end at the TCP).
+  double gripper_radius = 0.05;     // m, transfer robots
+  double torch_radius = 0.0125;     // m, welding robots (a 25 mm nozzle)
+};
+
 struct CellModel {
   std::string format;        // "coweld-cell/1"
   std::string name;
@@ -224,6 +237,7 @@ struct CellModel {
   SimSettings sim;
   CellBounds bounds;                   // the whole cell box (collision map extent)
   std::vector<Obstacle> obstacles;
+  CollisionSettings collision;
 
   /// Indices into robots with the given role, in file order.
   std::vector<std::size_t> indices(RobotRole role) const {

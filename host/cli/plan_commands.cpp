@@ -4,7 +4,10 @@
 #include "common/data_paths.hpp"
 #include "common/job_format.hpp"
 #include "host/cli/cli_util.hpp"
+#include "host/cli/map_commands.hpp"
 #include "host/cli/progress.hpp"
+#include "host/map/cell_map.hpp"
+#include "host/map/job_check.hpp"
 #include "host/plan/planner.hpp"
 
 #include <sodium.h>
@@ -16,6 +19,7 @@
 #include <iterator>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <sstream>
 
 namespace coweld::cli {
@@ -30,6 +34,8 @@ struct PlanOpts {
   std::vector<double> position;
   bool json = false;
   bool quiet = false;
+  bool no_check = false;     // skip the collision check of the finished job
+  std::size_t check_every = 1;
 };
 
 std::array<std::uint8_t, kJobDigestSize> file_digest(const std::filesystem::path& path) {
@@ -75,6 +81,24 @@ void run_plan(const PlanOpts& o) {
     throw;
   }
   job.header.cell_digest = file_digest(cell_path);
+  // The collision check of the finished job (host/map/job_check.hpp): a colliding plan is a
+  // failure of the plan (exit 1) and no job file is written.
+  std::optional<JobCheckReport> check;
+  if (!o.no_check) {
+    const CellMap map = CellMap::from_cell(cell);
+    check = check_job(job, cell, map, o.check_every);
+    if (check->collision()) {
+      if (o.json) {
+        nlohmann::json j = {{"feasible", false}, {"phase", "collision check"}, {"check", check_json(*check)},
+                            {"message", describe(*check->first_collision, cell.collision)}};
+        std::cout << j.dump() << "\n";
+      } else {
+        print_check(std::cerr, *check, cell.collision, "check: ");
+      }
+      throw std::runtime_error("the planned job collides (--no-check writes it anyway): " +
+                               describe(*check->first_collision, cell.collision));
+    }
+  }
   write_job_file(o.output, job);
   if (o.json) {
     nlohmann::json phases = nlohmann::json::object();
@@ -91,6 +115,7 @@ void run_plan(const PlanOpts& o) {
                               {"weld_duration_s", rep.weld_duration},
                               {"speed_stretch", rep.speed_stretch},
                               {"phases", phases},
+                              {"check", check ? check_json(*check) : nlohmann::json(nullptr)},
                               {"job", o.output}};
     std::cout << j.dump() << "\n";
     return;
@@ -106,7 +131,13 @@ void run_plan(const PlanOpts& o) {
   if (rep.speed_stretch > 1.0) std::cout << " (travel slowed by " << fixed(rep.speed_stretch, 3) << "x for the joint limits)";
   std::cout << "\nphases       ";
   for (const auto& p : rep.phases) std::cout << " " << p.name << " " << p.first << "-" << p.last;
-  std::cout << "\njob           " << o.output << "\n";
+  std::cout << "\n";
+  if (check) {
+    print_check(std::cout, *check, cell.collision);
+  } else {
+    std::cout << "check         skipped (--no-check)\n";
+  }
+  std::cout << "job           " << o.output << "\n";
 }
 
 void run_info(const std::string& path, bool json) {
@@ -196,6 +227,9 @@ void add_plan_commands(CLI::App& app) {
   plan->add_option("--position", po->position, "Skip the search: plan at this initial position x,y,z (m)")->delimiter(',');
   plan->add_flag("--json", po->json, "Print the result as JSON");
   plan->add_flag("-q,--quiet", po->quiet, "No progress output");
+  plan->add_flag("--no-check", po->no_check, "Write the job without the collision check (coweld check)");
+  plan->add_option("--check-every", po->check_every, "Collision-check every Nth sample (and the last; default 1)")
+      ->check(CLI::PositiveNumber);
   plan->callback([po] { run_plan(*po); });
 
   auto path = std::make_shared<std::string>();

@@ -43,8 +43,11 @@ octomap::OcTreeKey make_key(int x, int y, int z) {
 }
 
 Vec3 centre(const octomap::OcTree& t, const octomap::OcTreeKey& k) {
-  const octomap::point3d p = t.keyToCoord(k);
-  return Vec3(static_cast<double>(p.x()), static_cast<double>(p.y()), static_cast<double>(p.z()));
+  // In double from the key: octomap's keyToCoord() is float, whose rounding (1e-8 m) would let
+  // voxels that only touch a face count as overlapping it.
+  const double r = t.getResolution();
+  return Vec3((static_cast<double>(k[0]) - 32768.0 + 0.5) * r, (static_cast<double>(k[1]) - 32768.0 + 0.5) * r,
+              (static_cast<double>(k[2]) - 32768.0 + 0.5) * r);
 }
 
 Occupancy state_of(const octomap::OcTree& t, const octomap::OcTreeNode* n) {
@@ -250,6 +253,40 @@ MapCounts CellMap::counts() const {
 }
 
 double CellMap::resolution() const { return tree_->getResolution(); }
+
+namespace {
+/// The voxelised bounds as a box of voxel faces.
+void voxel_box(const octomap::OcTree& t, const CellBounds& bounds, Vec3& lo, Vec3& hi) {
+  const KeyBox b = key_box(t, bounds.min, bounds.max);
+  const double r = t.getResolution();
+  for (std::size_t i = 0; i < 3; ++i) {
+    lo[static_cast<Eigen::Index>(i)] = (b.lo[i] - 32768) * r;
+    hi[static_cast<Eigen::Index>(i)] = std::max(b.hi[i] - 32768 + 1, b.lo[i] - 32768) * r;
+  }
+}
+}  // namespace
+
+double CellMap::bounds_volume() const {
+  Vec3 lo, hi;
+  voxel_box(*tree_, bounds_, lo, hi);
+  return (hi - lo).prod();
+}
+
+double CellMap::unknown_volume() const {
+  Vec3 lo, hi;
+  voxel_box(*tree_, bounds_, lo, hi);
+  double known = 0.0;
+  const octomap::OcTree& t = *tree_;
+  for (auto it = t.begin_leafs(), end = t.end_leafs(); it != end; ++it) {
+    const double h = 0.5 * it.getSize();
+    const octomap::point3d c = it.getCoordinate();
+    const Vec3 cc(static_cast<double>(c.x()), static_cast<double>(c.y()), static_cast<double>(c.z()));
+    double v = 1.0;
+    for (int i = 0; i < 3; ++i) v *= std::max(0.0, std::min(cc[i] + h, hi[i]) - std::max(cc[i] - h, lo[i]));
+    known += v;
+  }
+  return std::max(bounds_volume() - known, 0.0);
+}
 
 std::shared_ptr<const octomap::OcTree> CellMap::collision_tree(bool unknown_is_occupied) const {
   // A copy in both cases: the checker keeps a snapshot, later scans do not change it.

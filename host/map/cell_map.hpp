@@ -69,6 +69,11 @@ class CellMap {
   static CellMap read(const std::filesystem::path& file, const CellBounds& bounds);
 
   MapCounts counts() const;
+  /// Volume of the voxels with their centre in the bounds (the map's box on its voxel grid).
+  double bounds_volume() const;
+  /// The part of bounds_volume() no leaf covers: space neither the primitives nor a scan
+  /// observed.
+  double unknown_volume() const;
   double resolution() const;
   const CellBounds& bounds() const { return bounds_; }
   const octomap::OcTree& tree() const { return *tree_; }

@@ -1,0 +1,206 @@
+#include "host/map/cell_check.hpp"
+
+#include "common/opw_kinematics.hpp"
+
+#include <fcl/geometry/shape/cylinder.h>
+#include <fcl/narrowphase/collision.h>
+#include <fcl/narrowphase/collision_object.h>
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace coweld {
+namespace {
+
+using Object = fcl::CollisionObject<double>;
+
+Object cylinder_object(const Pose& centre, double radius, double length) {
+  return Object(std::make_shared<fcl::Cylinder<double>>(radius, length), centre);
+}
+
+/// Keeps the closer of the two, a collision over a closer non-colliding pair (a class mixes
+/// margins: the workpiece margin and the map's).
+void keep(Clearance& best, Clearance&& candidate) {
+  // Among overlapping pairs, the deepest.
+  const bool take = candidate.collision != best.collision ? candidate.collision
+                    : candidate.distance != best.distance ? candidate.distance < best.distance
+                                                          : candidate.depth > best.depth;
+  if (take) best = std::move(candidate);
+}
+
+}  // namespace
+
+const char* to_string(PairClass c) noexcept {
+  switch (c) {
+    case PairClass::map: return "map";
+    case PairClass::robots: return "robots";
+    case PairClass::self: return "self";
+    case PairClass::workpiece: return "workpiece";
+  }
+  return "?";
+}
+
+std::vector<CheckRobot> check_robots(const CellModel& cell) {
+  std::vector<CheckRobot> out;
+  for (const auto& r : cell.robots) {
+    out.push_back(CheckRobot{r.name, r.model, r.role, r.base, r.role == RobotRole::transfer && r.grasp.has_value()});
+  }
+  return out;
+}
+
+bool SampleClearance::collision() const {
+  return std::any_of(closest.begin(), closest.end(), [](const Clearance& c) { return c.collision; });
+}
+
+PairClass SampleClearance::colliding_class() const {
+  std::size_t best = kPairClasses;
+  for (std::size_t i = 0; i < kPairClasses; ++i) {
+    if (closest[i].collision && (best == kPairClasses || closest[i].distance < closest[best].distance)) best = i;
+  }
+  return best == kPairClasses ? PairClass::map : static_cast<PairClass>(best);
+}
+
+std::array<CellChecker::PipeSolid, 2> CellChecker::pipe_solids(const Workpiece& w) {
+  const double R = w.pipe_a.radius, r = w.pipe_b.radius;
+  std::array<PipeSolid, 2> p;
+  p[0].label = "workpiece/pipe_a";
+  p[0].centre.linear() = rot_y(kPi / 2.0);  // cylinder z along x_o
+  p[0].radius = R;
+  p[0].length = w.pipe_a.length;
+  // Rb's wall reaches down to the saddle, whose lowest points are at z = sqrt(R^2 - r^2); the
+  // part of the solid below the saddle curve lies inside Ra, so the union is the workpiece.
+  const double z0 = std::sqrt(std::max(R * R - r * r, 0.0));
+  const double z1 = R + w.pipe_b.length;
+  p[1].label = "workpiece/pipe_b";
+  p[1].centre.translation() = Vec3(0.0, 0.0, 0.5 * (z0 + z1));
+  p[1].radius = r;
+  p[1].length = z1 - z0;
+  return p;
+}
+
+struct CellChecker::Impl {
+  MapCollision map;
+  std::vector<std::vector<std::pair<int, int>>> self;
+  std::vector<double> tool_radius;
+  std::vector<int> last_link;  // highest link with a capsule
+  std::array<PipeSolid, 2> pipes;
+  Impl(const CellMap& m, bool unknown_is_occupied) : map(m, unknown_is_occupied) {}
+};
+
+CellChecker::CellChecker(const CellModel& cell, const CellMap& map)
+    : CellChecker(cell, map, cell.collision, check_robots(cell)) {}
+
+CellChecker::CellChecker(const CellModel& cell, const CellMap& map, const CollisionSettings& settings,
+                         std::vector<CheckRobot> robots)
+    : robots_(std::move(robots)),
+      settings_(settings),
+      impl_(std::make_unique<Impl>(map, settings.unknown_is_occupied)) {
+  impl_->pipes = pipe_solids(cell.workpiece);
+  for (std::size_t r = 0; r < robots_.size(); ++r) {
+    const CheckRobot& robot = robots_[r];
+    impl_->tool_radius.push_back(robot.role == RobotRole::welding ? settings_.torch_radius : settings_.gripper_radius);
+    int last = 0;
+    for (const auto& c : robot.model.capsules) last = std::max(last, c.link);
+    impl_->last_link.push_back(last);
+    // Self pairs from the robot at mechanical zero in its own base frame.
+    const std::vector<PosedCapsule> zero = [&] {
+      std::vector<PosedCapsule> s = posed_capsules(robot.name, robot.model, Pose::Identity(), Joints::Zero());
+      s.push_back(tool_capsule(robot.name, robot.model, Pose::Identity(), Joints::Zero(), impl_->tool_radius[r]));
+      return s;
+    }();
+    std::vector<std::pair<int, int>> pairs;
+    for (std::size_t i = 0; i < zero.size(); ++i) {
+      for (std::size_t j = i + 1; j < zero.size(); ++j) {
+        if (std::abs(zero[i].link - zero[j].link) <= 1) continue;
+        if (capsule_pair(zero[i], zero[j], settings_.margin).collision) continue;
+        pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+      }
+    }
+    impl_->self.push_back(std::move(pairs));
+  }
+}
+
+CellChecker::~CellChecker() = default;
+CellChecker::CellChecker(CellChecker&&) noexcept = default;
+CellChecker& CellChecker::operator=(CellChecker&&) noexcept = default;
+
+const std::vector<std::pair<int, int>>& CellChecker::self_pairs(std::size_t r) const { return impl_->self.at(r); }
+
+std::vector<PosedCapsule> CellChecker::shapes(std::size_t r, const Joints& q) const {
+  const CheckRobot& robot = robots_.at(r);
+  std::vector<PosedCapsule> s = posed_capsules(robot.name, robot.model, robot.base, q);
+  s.push_back(tool_capsule(robot.name, robot.model, robot.base, q, impl_->tool_radius[r]));
+  return s;
+}
+
+SampleClearance CellChecker::check(const std::vector<Joints>& q, const Pose& object, const ClassBounds& bounds) const {
+  if (q.size() != robots_.size()) {
+    throw std::runtime_error("collision check: " + std::to_string(q.size()) + " configurations for " +
+                             std::to_string(robots_.size()) + " robots");
+  }
+  SampleClearance out;
+  auto& best = out.closest;
+  const double margin = settings_.margin;
+  const double wmargin = settings_.workpiece_margin;
+  const auto bound = [&](PairClass c) { return bounds[static_cast<std::size_t>(c)]; };
+  auto& map_best = best[static_cast<std::size_t>(PairClass::map)];
+  auto& robots_best = best[static_cast<std::size_t>(PairClass::robots)];
+  auto& self_best = best[static_cast<std::size_t>(PairClass::self)];
+  auto& wp_best = best[static_cast<std::size_t>(PairClass::workpiece)];
+
+  std::vector<std::vector<PosedCapsule>> shape(robots_.size());
+  for (std::size_t r = 0; r < robots_.size(); ++r) shape[r] = shapes(r, q[r]);
+
+  // Capsule pairs are cheap: measure them all, build the labelled result only when closer.
+  const auto pair = [](Clearance& b, const PosedCapsule& x, const PosedCapsule& y, double m) {
+    const double gap = segment_distance(x.p0, x.p1, y.p0, y.p1) - x.radius - y.radius;
+    if (std::max(gap, 0.0) < b.distance || (gap < m && !b.collision) || (gap < 0.0 && -gap > b.depth)) {
+      keep(b, capsule_pair(x, y, m));
+    }
+  };
+  for (std::size_t r = 0; r < robots_.size(); ++r) {
+    for (const auto& [i, j] : impl_->self[r]) {
+      pair(self_best, shape[r][static_cast<std::size_t>(i)], shape[r][static_cast<std::size_t>(j)], margin);
+    }
+    for (std::size_t s = r + 1; s < robots_.size(); ++s) {
+      for (const auto& a : shape[r])
+        for (const auto& b : shape[s]) pair(robots_best, a, b, margin);
+    }
+  }
+
+  // The map: a capsule's exact distance is only needed below the class's best so far.
+  for (std::size_t r = 0; r < robots_.size(); ++r) {
+    for (const auto& c : shape[r]) {
+      if (c.link == 0) continue;
+      keep(map_best, impl_->map.clearance_below(c, std::min(bound(PairClass::map), map_best.distance), margin));
+    }
+  }
+
+  // The workpiece.
+  for (const auto& pipe : impl_->pipes) {
+    const Pose centre = object * pipe.centre;
+    const Object solid = cylinder_object(centre, pipe.radius, pipe.length);
+    const double sphere = std::hypot(pipe.radius, 0.5 * pipe.length);  // bounding sphere
+    const Vec3 c0 = centre.translation();
+    for (std::size_t r = 0; r < robots_.size(); ++r) {
+      for (const auto& c : shape[r]) {
+        if (robots_[r].grips && (c.link == kToolLink || c.link == impl_->last_link[r])) continue;
+        const double limit = std::max(std::min(bound(PairClass::workpiece), wp_best.distance), wmargin);
+        // Cheap lower bound first: the capsule against the pipe's bounding sphere.
+        if (segment_distance(c.p0, c.p1, c0, c0) - c.radius - sphere >= limit) continue;
+        keep(wp_best, fcl_clearance(fcl_capsule(c), solid, c.label(), pipe.label, wmargin));
+      }
+    }
+    const double grow = std::max(std::min(bound(PairClass::workpiece), wp_best.distance), margin);
+    if (std::isfinite(grow)) {
+      const Object inflated = cylinder_object(centre, pipe.radius + grow, pipe.length + 2.0 * grow);
+      keep(wp_best, impl_->map.object_clearance_below(solid, &inflated, pipe.label, margin));
+    } else {
+      keep(wp_best, impl_->map.object_clearance_below(solid, nullptr, pipe.label, margin));
+    }
+  }
+  return out;
+}
+
+}  // namespace coweld

@@ -1,0 +1,104 @@
+#pragma once
+// The whole-cell collision check of one configuration (the robots' joints and the workpiece's
+// pose), by pair class:
+//   map        every robot link capsule and tool (not the fixed base, link 0) vs the map;
+//   robots     every shape of one robot vs every shape of another;
+//   self       a robot's own shapes, pairs of non-adjacent links only (see self_pairs());
+//   workpiece  the two pipes (solid cylinders at the object pose) vs every robot shape except
+//              the gripping robots' last link and gripper (they touch the pipe by design),
+//              with CollisionSettings::workpiece_margin; and the pipes vs the map.
+// Shapes: the robot file's link capsules plus the tool capsule (collision.hpp tool_capsule(),
+// gripper_radius on transfer robots, torch_radius on welding robots). Capsule pairs are closed
+// form, anything against the map or a pipe goes through FCL.
+//
+// Host side: throws std::runtime_error on bad input (a configuration count that does not match).
+
+#include "common/cell_model.hpp"
+#include "common/robot_model.hpp"
+#include "common/se3.hpp"
+#include "host/map/cell_map.hpp"
+#include "host/map/collision.hpp"
+
+#include <array>
+#include <cstddef>
+#include <limits>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace coweld {
+
+enum class PairClass { map, robots, self, workpiece };
+inline constexpr std::size_t kPairClasses = 4;
+const char* to_string(PairClass c) noexcept;
+
+/// A robot as the checker sees it: its model (capsules, kinematics, flange, tool), role, base.
+struct CheckRobot {
+  std::string name;
+  RobotModel model;
+  RobotRole role = RobotRole::transfer;
+  Pose base = Pose::Identity();
+  bool grips = false;  // holds the workpiece: its last link and tool are not checked against it
+};
+
+/// The cell's robots as they stand in the cell file.
+std::vector<CheckRobot> check_robots(const CellModel& cell);
+
+/// Per pair class, the closest pair (distance infinity when the class had no pair, or, with
+/// bounds, none below its bound).
+struct SampleClearance {
+  std::array<Clearance, kPairClasses> closest;
+  bool collision() const;
+  /// The class of the closest colliding pair (the first class on ties); map when none.
+  PairClass colliding_class() const;
+};
+
+/// Per-class bounds for CellChecker::check(): a class's pairs farther apart than its bound
+/// (and its margin) are not measured exactly.
+using ClassBounds = std::array<double, kPairClasses>;
+inline constexpr ClassBounds kExact{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+                                    std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+
+class CellChecker {
+ public:
+  /// The cell's robots, map and collision settings (CellModel::collision).
+  CellChecker(const CellModel& cell, const CellMap& map);
+  CellChecker(const CellModel& cell, const CellMap& map, const CollisionSettings& settings,
+              std::vector<CheckRobot> robots);
+  ~CellChecker();
+  CellChecker(CellChecker&&) noexcept;
+  CellChecker& operator=(CellChecker&&) noexcept;
+
+  /// q: one configuration per robot (in robots() order); object = T_w_o of the workpiece.
+  SampleClearance check(const std::vector<Joints>& q, const Pose& object,
+                        const ClassBounds& bounds = kExact) const;
+
+  /// Every shape of robot r at q: its capsules, then the tool (index capsules.size()).
+  std::vector<PosedCapsule> shapes(std::size_t r, const Joints& q) const;
+  /// Self-collision pairs of robot r (indices into shapes()): links more than one apart that
+  /// do not already touch at q = 0 (mechanical zero: parts that overlap there by
+  /// construction, like a wrist housing and the forearm, always would).
+  const std::vector<std::pair<int, int>>& self_pairs(std::size_t r) const;
+  const std::vector<CheckRobot>& robots() const { return robots_; }
+  const CollisionSettings& settings() const { return settings_; }
+
+  /// The pipes in the object frame o as solid cylinders: centre pose T_o_c (cylinder axis z
+  /// of c), radius and length. [0] Ra, [1] Rb (from the lowest point of the saddle, where Rb's
+  /// wall ends, to its free end face).
+  struct PipeSolid {
+    std::string label;  // "workpiece/pipe_a"
+    Pose centre = Pose::Identity();
+    double radius = 0.0;
+    double length = 0.0;
+  };
+  static std::array<PipeSolid, 2> pipe_solids(const Workpiece& w);
+
+ private:
+  struct Impl;
+  std::vector<CheckRobot> robots_;
+  CollisionSettings settings_;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace coweld
