@@ -1,0 +1,106 @@
+#pragma once
+// What crosses between the controller's RT thread and its comms thread (DESIGN "Real-time
+// rules"): plain, fixed-size data copied through lock-free queues.
+//   comms -> RT: Command           (SPSC ring; full = the command is refused, counted)
+//   RT -> comms: TelemetrySample   (SPSC ring; full = the sample is dropped, counted)
+//   RT -> comms: ControllerStatus  (triple buffer, latest value)
+// The comms thread (firmware/comms_thread.hpp) turns LCM messages into Commands after it has
+// checked their signatures, and Telemetry/Status into LCM messages.
+
+#include "firmware/fault.hpp"
+#include "firmware/state_machine.hpp"
+
+#include <array>
+#include <cstdint>
+
+namespace coweld::fw {
+
+inline constexpr int kTelemetryRobots = 8;
+
+/// Six values as plain data (the rings copy trivially copyable types only; Eigen's are not).
+using Values6 = std::array<double, 6>;
+
+enum class CommandKind : std::uint8_t { load, start, pause, resume, stop, reset, estop };
+constexpr const char* to_string(CommandKind k) noexcept {
+  switch (k) {
+    case CommandKind::load: return "load";
+    case CommandKind::start: return "start";
+    case CommandKind::pause: return "pause";
+    case CommandKind::resume: return "resume";
+    case CommandKind::stop: return "stop";
+    case CommandKind::reset: return "reset";
+    case CommandKind::estop: return "estop";
+  }
+  return "?";
+}
+
+struct Command {
+  CommandKind kind = CommandKind::stop;
+  std::uint32_t id = 0;       // the host's sequence number, echoed in the status
+  std::uint8_t job_slot = 0;  // load: the job buffer the comms thread filled and validated
+};
+
+/// The RT thread's verdict on the last command it handled.
+enum class CommandResult : std::uint8_t {
+  none = 0,    // nothing handled yet
+  accepted,    // a transition was taken (or a no-op stop in a rest state)
+  rejected,    // not allowed in this state or a guard failed (state unchanged)
+  busy,        // load while the robots move: the running job is untouched
+};
+constexpr const char* to_string(CommandResult r) noexcept {
+  switch (r) {
+    case CommandResult::none: return "none";
+    case CommandResult::accepted: return "accepted";
+    case CommandResult::rejected: return "rejected";
+    case CommandResult::busy: return "busy";
+  }
+  return "?";
+}
+
+/// One cycle's sample (the comms thread decimates).
+struct TelemetrySample {
+  std::uint64_t cycle = 0;
+  double t = 0.0;                 // s since the controller started
+  double job_time = 0.0;          // s along the job (path parameter * period)
+  State state = State::boot;
+  std::uint8_t robot_count = 0;
+  std::uint8_t transfer_count = 0;
+  std::array<Values6, kTelemetryRobots> q{};        // measured joints, rad
+  std::array<Values6, kTelemetryRobots> q_cmd{};    // commanded joints, rad
+  std::array<Values6, kTelemetryRobots> wrench{};   // measured, TCP frame, tared [f; n]
+  std::array<Values6, kTelemetryRobots> internal_error{};  // h_Ir - h_Id of each transfer robot (world)
+  Values6 external_error{};                         // h_Er - h_Ed at the centre of mass (world)
+  Values6 object_offset{};                          // outer loop correction [position; rotation vector]
+  bool closed_chain = false;  // force control on
+  bool arc = false;
+  double latency_ns = 0.0;
+  double compute_ns = 0.0;
+};
+
+/// The latest status (published every cycle).
+struct ControllerStatus {
+  std::uint64_t cycle = 0;
+  double t = 0.0;
+  State state = State::boot;
+  FaultCause fault{};               // latched cause (kind none when not in Fault/EStop)
+  std::uint32_t last_command_id = 0;
+  CommandKind last_command = CommandKind::stop;
+  CommandResult last_result = CommandResult::none;
+  std::uint8_t active_slot = 0xFF;  // job buffer in use (0xFF: none)
+  std::uint64_t job_samples = 0;
+  double job_time = 0.0;
+  double job_duration = 0.0;
+  // cycle statistics
+  std::uint64_t overruns = 0;
+  std::uint64_t skipped_cycles = 0;
+  double latency_p50_ns = 0.0;
+  double latency_p99_ns = 0.0;
+  double latency_max_ns = 0.0;
+  double compute_max_ns = 0.0;
+  std::uint64_t telemetry_dropped = 0;
+  std::uint64_t commands_refused = 0;  // ring full
+  std::uint64_t ik_failures = 0;
+  std::uint64_t limit_clamps = 0;
+};
+
+}  // namespace coweld::fw

@@ -1,0 +1,26 @@
+#include "host/link/command_sender.hpp"
+
+#include "common/link_protocol.hpp"
+#include "host/link/signed_messages.hpp"
+
+#include <lcm/lcm-cpp.hpp>
+
+#include <stdexcept>
+#include <string>
+
+namespace coweld::link {
+
+CommandSender::CommandSender(lcm::LCM& lcm, std::optional<SecretKey> key)
+    : lcm_(&lcm), key_(key) {
+  if (!lcm_->good()) throw std::runtime_error("command: the LCM instance is not usable");
+}
+
+void CommandSender::send(fw::CommandKind kind, std::uint64_t sequence, std::uint64_t upload_id) {
+  const coweld_lcm::command_t m =
+      make_command(kind, sequence, upload_id, key_ ? &*key_ : nullptr);
+  if (lcm_->publish(kCommandChannel, &m) != 0)
+    throw std::runtime_error(std::string("command ") + fw::to_string(kind) +
+                             ": LCM publish failed");
+}
+
+}  // namespace coweld::link

@@ -1,0 +1,32 @@
+#pragma once
+// Host: sends controller commands (command_t on COWELD_COMMAND), signed with the host key.
+// Fire and forget: the controller's answer shows in status_t (last_command_id = low 32 bits
+// of the sequence number, last_command, last_result).
+
+#include "common/signing.hpp"
+#include "firmware/controller_api.hpp"
+
+#include <cstdint>
+#include <optional>
+
+namespace lcm {
+class LCM;
+}  // namespace lcm
+
+namespace coweld::link {
+
+class CommandSender {
+ public:
+  /// `key` std::nullopt: commands go out unsigned (the controller obeys only stop and estop).
+  CommandSender(lcm::LCM& lcm, std::optional<SecretKey> key);
+
+  /// `upload_id`: for load, the accepted upload (UploadResult::upload_id); 0 otherwise.
+  /// Throws std::runtime_error if LCM cannot publish.
+  void send(fw::CommandKind kind, std::uint64_t sequence, std::uint64_t upload_id = 0);
+
+ private:
+  lcm::LCM* lcm_;
+  std::optional<SecretKey> key_;
+};
+
+}  // namespace coweld::link

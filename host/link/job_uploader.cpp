@@ -1,0 +1,198 @@
+#include "host/link/job_uploader.hpp"
+
+#include "common/crc32.hpp"
+#include "host/link/signed_messages.hpp"
+
+#include <coweld_lcm/job_ack_t.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace coweld::link {
+
+namespace {
+using Clock = std::chrono::steady_clock;
+constexpr std::uint64_t kAckLossSalt = 0xA5A5'5A5A'C3C3'3C3Cull;
+}  // namespace
+
+const char* to_string(UploadOutcome o) noexcept {
+  switch (o) {
+    case UploadOutcome::accepted: return "accepted";
+    case UploadOutcome::rejected: return "rejected";
+    case UploadOutcome::no_answer: return "no answer";
+  }
+  return "?";
+}
+
+JobUploader::JobUploader(lcm::LCM& lcm, const SecretKey& key, UploadOptions options)
+    : lcm_(&lcm), key_(key), options_(std::move(options)) {
+  if (options_.chunk_size == 0 || options_.chunk_size > kMaxChunkSize)
+    throw std::invalid_argument("upload: chunk size " + std::to_string(options_.chunk_size) +
+                                " outside 1.." + std::to_string(kMaxChunkSize));
+  if (options_.max_rounds < 1) throw std::invalid_argument("upload: max_rounds must be >= 1");
+  if (!lcm_->good()) throw std::runtime_error("upload: the LCM instance is not usable");
+  sub_ = lcm_->subscribe(kAckChannel, &JobUploader::handle_ack, this);
+  if (sub_ == nullptr) throw std::runtime_error("upload: cannot subscribe to the ack channel");
+}
+
+JobUploader::~JobUploader() {
+  if (sub_ != nullptr) lcm_->unsubscribe(sub_);
+}
+
+void JobUploader::handle_ack(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  coweld_lcm::job_ack_t ack;
+  if (ack.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) < 0) return;
+  if (waiting_for_ == 0 || static_cast<std::uint64_t>(ack.upload_id) != waiting_for_) return;
+  if (ack_loss_.drop()) return;
+  ++acks_received_;
+  ack_received_ = static_cast<std::size_t>(std::max(ack.received, 0));
+  // Only the answer to our commit ends a wait; the COMPLETE notice (sequence 0) only informs.
+  if (static_cast<std::uint64_t>(ack.sequence) != waiting_sequence_) return;
+  answered_ = true;
+  ack_state_ = ack.state;
+  ack_count_ = static_cast<std::size_t>(std::max(ack.count, 0));
+  ack_missing_.clear();
+  for (std::int32_t i : ack.missing)
+    if (i >= 0) ack_missing_.push_back(static_cast<std::uint32_t>(i));
+  ack_missing_total_ = static_cast<std::size_t>(std::max(ack.missing_total, 0));
+  ack_reason_ = ack.reason;
+}
+
+UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_t sequence) {
+  const auto t0 = Clock::now();
+  if (job.empty()) throw std::invalid_argument("upload: the job is empty");
+  const std::size_t chunk_size = options_.chunk_size;
+  const std::size_t count = (job.size() + chunk_size - 1) / chunk_size;
+  if (count > kMaxChunks)
+    throw std::invalid_argument("upload: " + std::to_string(job.size()) + " bytes in chunks of " +
+                                std::to_string(chunk_size) + " make " + std::to_string(count) +
+                                " chunks, more than the controller takes (" +
+                                std::to_string(kMaxChunks) + ")");
+
+  UploadResult r;
+  r.upload_id = options_.upload_id;
+  while (r.upload_id == 0) r.upload_id = random_u64();
+  r.sequence = sequence;
+  r.bytes = job.size();
+  r.chunk_size = chunk_size;
+  r.chunk_count = count;
+  const coweld_lcm::job_commit_t commit = make_commit(job, r.upload_id, sequence, key_);
+  r.crc32 = static_cast<std::uint32_t>(commit.crc32);
+
+  std::vector<std::uint32_t> crcs(count);
+  for (std::size_t i = 0; i < count; ++i)
+    crcs[i] = crc32(job.subspan(i * chunk_size, std::min(chunk_size, job.size() - i * chunk_size)));
+
+  LossInjector chunk_loss(options_.chunk_loss, options_.loss_seed);
+  ack_loss_ = LossInjector(options_.ack_loss, options_.loss_seed ^ kAckLossSalt);
+  waiting_for_ = r.upload_id;
+  waiting_sequence_ = sequence;
+  acks_received_ = 0;
+  ack_received_ = 0;
+
+  // Chunks below `next_new` have been sent at least once; `resend` are those of them the
+  // controller reported missing. resume: the first round sends nothing but the commit.
+  std::uint32_t next_new = options_.resume ? static_cast<std::uint32_t>(count) : 0;
+  std::vector<std::uint32_t> resend;
+  const std::size_t window_chunks =
+      options_.window == 0 ? count : std::max<std::size_t>(1, (options_.window + chunk_size - 1) / chunk_size);
+  std::vector<std::uint8_t> wire;
+  const auto publish = [this](const char* channel, const void* data, std::size_t n) {
+    if (lcm_->publish(channel, data, static_cast<unsigned>(n)) != 0)
+      throw std::runtime_error(std::string("upload: LCM publish on ") + channel + " failed");
+  };
+  const auto send_chunk = [&](std::uint32_t i) {
+    ChunkView c;
+    c.upload_id = r.upload_id;
+    c.index = i;
+    c.count = static_cast<std::uint32_t>(count);
+    c.chunk_size = static_cast<std::uint32_t>(chunk_size);
+    c.total_size = job.size();
+    c.offset = std::uint64_t{i} * chunk_size;
+    c.data = job.subspan(c.offset, std::min<std::size_t>(chunk_size, job.size() - c.offset));
+    c.crc32 = crcs[i];
+    ++r.chunks_sent;
+    if (chunk_loss.drop()) return;
+    encode_chunk(c, wire);
+    publish(kChunkChannel, wire.data(), wire.size());
+  };
+
+  bool decided = false;
+  int idle_rounds = 0;
+  std::size_t last_received = 0;
+  std::uint32_t high_water = next_new;  // chunks sent once so far
+  while (!decided && idle_rounds < options_.max_rounds) {
+    ++r.rounds;
+    for (std::uint32_t i : resend) send_chunk(i);
+    for (std::size_t k = 0; k < window_chunks && next_new < count; ++k) send_chunk(next_new++);
+    resend.clear();
+    lcm_->publish(kCommitChannel, &commit);
+    ++r.commits_sent;
+
+    answered_ = false;
+    const auto deadline = Clock::now() + options_.ack_timeout;
+    while (!answered_) {
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+      if (left <= 0) break;
+      if (lcm_->handleTimeout(static_cast<int>(left)) < 0)
+        throw std::runtime_error("upload: LCM receive failed");
+    }
+
+    if (options_.progress) {
+      UploadProgress p;
+      p.round = r.rounds;
+      p.chunks_sent = r.chunks_sent;
+      p.chunks_acked = ack_received_;
+      p.chunk_count = count;
+      options_.progress(p);
+    }
+    // Progress: chunks went out for the first time, or the controller holds more than before.
+    const bool progress = next_new > high_water || (answered_ && ack_received_ > last_received);
+    high_water = std::max(high_water, next_new);
+    if (answered_) last_received = std::max(last_received, ack_received_);
+    idle_rounds = progress ? 0 : idle_rounds + 1;
+    if (!answered_) {
+      // Commit or ack lost (or nobody there): the next round commits again and the answer
+      // says what is missing.
+      r.reason = "no answer to the commit within " +
+                 std::to_string(options_.ack_timeout.count()) + " ms";
+      continue;
+    }
+    r.reason = ack_reason_;
+    switch (ack_state_) {
+      case coweld_lcm::job_ack_t::ACCEPTED:
+        r.outcome = UploadOutcome::accepted;
+        decided = true;
+        break;
+      case coweld_lcm::job_ack_t::REJECTED:
+        r.outcome = UploadOutcome::rejected;
+        decided = true;
+        break;
+      case coweld_lcm::job_ack_t::RECEIVING:
+        if (ack_count_ == 0) {
+          // The controller holds nothing of it (restarted, another upload came between, all
+          // lost, or a resume of an upload it never saw): from the first chunk again.
+          next_new = 0;
+        } else {
+          // The lowest missing ones (at most kAckMaxMissing); more are listed once these are in.
+          for (std::uint32_t i : ack_missing_)
+            if (i < next_new) resend.push_back(i);
+        }
+        break;
+      default: break;  // COMPLETE: commit again
+    }
+  }
+  if (!decided && r.reason.empty()) r.reason = "no verdict";
+
+  waiting_for_ = 0;
+  r.resends = r.chunks_sent > count ? r.chunks_sent - count : 0;
+  r.acks_received = acks_received_;
+  r.chunks_dropped = chunk_loss.dropped();
+  r.acks_dropped = ack_loss_.dropped();
+  r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace coweld::link

@@ -1,0 +1,129 @@
+#pragma once
+// Host: uploads a job file to the controller over LCM (common/link_protocol.hpp) and returns
+// its verdict. Each round sends the chunks the controller reported missing plus at most
+// `window` bytes of chunks not sent yet, then the signed commit, and waits for the answer:
+// the chunks it still misses (next round), or its verdict. The commit doubles as the poll, and
+// because the controller handles messages in order, its answer also paces the sender: never
+// more than about a window is in flight, so a UDP receive buffer cannot overflow with a
+// 10 MB burst. A round without an answer within ack_timeout only commits again (a commit is
+// idempotent: after the verdict it returns the same verdict), so lost chunks, commits and
+// acks all heal; max_rounds bounds the rounds that make no progress.
+//
+// lcm::LCM is used directly: upload() calls lcm.handleTimeout() while it waits, so with
+// memq:// the controller's handlers on the same instance run inside it (one-process tests).
+
+#include "common/link_protocol.hpp"
+#include "common/loss_injector.hpp"
+#include "common/signing.hpp"
+
+#include <chrono>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <vector>
+
+namespace lcm {
+class LCM;
+class ReceiveBuffer;
+class Subscription;
+}  // namespace lcm
+namespace coweld_lcm {
+class job_ack_t;
+}  // namespace coweld_lcm
+
+namespace coweld::link {
+
+struct UploadProgress {
+  int round = 0;                 // 1-based
+  std::size_t chunks_sent = 0;   // so far, resends included
+  std::size_t chunks_acked = 0;  // received by the controller, from its last ack
+  std::size_t chunk_count = 0;
+};
+
+struct UploadOptions {
+  std::size_t chunk_size = kMaxChunkSize;  // bytes, 1..kMaxChunkSize
+  /// New bytes sent per round (rounded up to whole chunks, at least one); 0: everything at
+  /// once (fine for memq://, overflows UDP receive buffers with big jobs).
+  std::size_t window = 2u << 20;
+  std::chrono::milliseconds ack_timeout{2000};  // per round, from the commit
+  int max_rounds = 10;           // rounds in a row without progress before giving up
+  std::uint64_t upload_id = 0;   // 0: a random one
+  /// Resume an interrupted upload (same upload_id): the first round sends only the commit,
+  /// and the controller's answer says which chunks it still lacks.
+  bool resume = false;
+  // Loss injection (tests): seeded fractions of outgoing chunks and incoming acks dropped.
+  double chunk_loss = 0.0;
+  double ack_loss = 0.0;
+  std::uint64_t loss_seed = 1;
+  std::function<void(const UploadProgress&)> progress;  // optional, called once per round
+};
+
+enum class UploadOutcome : std::uint8_t {
+  accepted,   // the controller validated and staged the job
+  rejected,   // the controller refused it: reason says why
+  no_answer,  // no verdict after max_rounds rounds
+};
+const char* to_string(UploadOutcome o) noexcept;
+
+struct UploadResult {
+  UploadOutcome outcome = UploadOutcome::no_answer;
+  std::string reason;              // the controller's (rejected), or what was last heard
+  std::uint64_t upload_id = 0;
+  std::uint64_t sequence = 0;
+  std::uint32_t crc32 = 0;         // of the whole job
+  std::size_t bytes = 0;
+  std::size_t chunk_size = 0;
+  std::size_t chunk_count = 0;
+  std::size_t chunks_sent = 0;     // transmissions, resends included (injected losses too)
+  std::size_t resends = 0;         // chunks_sent - chunk_count
+  std::size_t commits_sent = 0;
+  std::size_t acks_received = 0;   // acks of this upload, after injected loss
+  std::size_t chunks_dropped = 0;  // injected
+  std::size_t acks_dropped = 0;    // injected
+  int rounds = 0;                  // all rounds (window rounds included)
+  double seconds = 0.0;            // wall time of upload()
+
+  [[nodiscard]] bool accepted() const noexcept { return outcome == UploadOutcome::accepted; }
+};
+
+class JobUploader {
+ public:
+  /// Subscribes to the ack channel on `lcm` (which must outlive this). Throws
+  /// std::invalid_argument on a bad chunk size, std::runtime_error if lcm is not good().
+  JobUploader(lcm::LCM& lcm, const SecretKey& key, UploadOptions options);
+  JobUploader(lcm::LCM& lcm, const SecretKey& key) : JobUploader(lcm, key, UploadOptions{}) {}
+  ~JobUploader();
+  JobUploader(const JobUploader&) = delete;
+  JobUploader& operator=(const JobUploader&) = delete;
+
+  /// Uploads `job` signed with sequence number `sequence` (see sequence_file.hpp). Throws only
+  /// on local errors (empty or oversized job, LCM publish failure); the controller's answer is
+  /// in the result.
+  UploadResult upload(std::span<const std::uint8_t> job, std::uint64_t sequence);
+
+  [[nodiscard]] const UploadOptions& options() const noexcept { return options_; }
+
+ private:
+  void handle_ack(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+
+  lcm::LCM* lcm_;
+  SecretKey key_{};
+  UploadOptions options_;
+  lcm::Subscription* sub_ = nullptr;
+
+  // The ack of the current upload that the wait loop is looking for.
+  std::uint64_t waiting_for_ = 0;
+  std::uint64_t waiting_sequence_ = 0;
+  bool answered_ = false;
+  std::int8_t ack_state_ = 0;
+  std::size_t ack_received_ = 0;
+  std::size_t ack_count_ = 0;
+  std::vector<std::uint32_t> ack_missing_;
+  std::size_t ack_missing_total_ = 0;
+  std::string ack_reason_;
+  std::size_t acks_received_ = 0;
+  LossInjector ack_loss_;
+};
+
+}  // namespace coweld::link

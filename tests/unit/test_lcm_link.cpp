@@ -1,0 +1,517 @@
+// The host link over LCM: the zero-copy chunk codec against lcm-gen's, whole uploads over
+// memq:// in one process (pumped: the uploader's handleTimeout runs the controller's
+// handlers), lost chunks and acks, forged / replayed / unsigned / truncated messages, an
+// interrupted upload resumed, a second upload while an accepted job is held, commands, the
+// status and telemetry messages, and one upload over udpm inside a private network namespace.
+#include "common/crc32.hpp"
+#include "common/link_protocol.hpp"
+#include "common/signing.hpp"
+#include "firmware/command_verifier.hpp"
+#include "firmware/job_receiver.hpp"
+#include "firmware/link_messages.hpp"
+#include "firmware/link_server.hpp"
+#include "host/link/command_sender.hpp"
+#include "host/link/job_uploader.hpp"
+#include "host/link/signed_messages.hpp"
+#include "link_test_job.hpp"
+
+#include <coweld_lcm/job_ack_t.hpp>
+#include <coweld_lcm/job_chunk_t.hpp>
+#include <coweld_lcm/status_t.hpp>
+#include <coweld_lcm/telemetry_t.hpp>
+#include <gtest/gtest.h>
+#include <lcm/lcm-cpp.hpp>
+
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <sched.h>
+#include <sys/wait.h>
+#include <thread>
+#include <unistd.h>
+#include <vector>
+
+namespace coweld {
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+using namespace std::chrono_literals;
+
+const KeyPair& host_key() {
+  static const KeyPair k = generate_key_pair();
+  return k;
+}
+
+const Bytes& job_bytes() {
+  static const Bytes b = test::make_link_test_job_bytes(200'000);
+  return b;
+}
+
+// ------------------------------------------------------------------------------------------
+// Chunk codec
+
+TEST(ChunkCodec, MatchesTheGeneratedEncoderAndDecoder) {
+  const Bytes& job = job_bytes();
+  link::ChunkView c;
+  c.upload_id = 0xF123456789ABCDEFull;  // top bit set: carried in LCM's signed int64
+  c.index = 3;
+  c.count = 10;
+  c.chunk_size = 1000;
+  c.total_size = 9500;
+  c.offset = 3000;
+  c.data = std::span(job).subspan(3000, 1000);
+  c.crc32 = 0xFEDCBA98u;
+  Bytes mine;
+  link::encode_chunk(c, mine);
+
+  coweld_lcm::job_chunk_t g;
+  g.upload_id = static_cast<std::int64_t>(c.upload_id);
+  g.index = 3;
+  g.count = 10;
+  g.chunk_size = 1000;
+  g.total_size = 9500;
+  g.offset = 3000;
+  g.crc32 = static_cast<std::int32_t>(c.crc32);
+  g.size = 1000;
+  g.data.assign(c.data.begin(), c.data.end());
+  Bytes theirs(static_cast<std::size_t>(g.getEncodedSize()));
+  ASSERT_EQ(g.encode(theirs.data(), 0, static_cast<int>(theirs.size())),
+            static_cast<int>(theirs.size()));
+  EXPECT_EQ(mine, theirs);
+
+  link::ChunkView d;
+  ASSERT_EQ(link::decode_chunk(theirs, d), link::DecodeStatus::ok);
+  EXPECT_EQ(d.upload_id, c.upload_id);
+  EXPECT_EQ(d.index, 3u);
+  EXPECT_EQ(d.count, 10u);
+  EXPECT_EQ(d.chunk_size, 1000u);
+  EXPECT_EQ(d.total_size, 9500u);
+  EXPECT_EQ(d.offset, 3000u);
+  EXPECT_EQ(d.crc32, c.crc32);
+  EXPECT_EQ(d.data.data(), theirs.data() + 52);  // in place, no copy
+  EXPECT_TRUE(std::equal(d.data.begin(), d.data.end(), c.data.begin(), c.data.end()));
+
+  EXPECT_EQ(link::decode_chunk(std::span(theirs).first(51), d), link::DecodeStatus::truncated);
+  EXPECT_EQ(link::decode_chunk(std::span(theirs).first(theirs.size() - 1), d),
+            link::DecodeStatus::truncated);
+  Bytes longer = theirs;
+  longer.push_back(0);
+  EXPECT_EQ(link::decode_chunk(longer, d), link::DecodeStatus::oversized);
+  Bytes huge = theirs;
+  huge[48] = 0x7F;  // size field: 2 GB
+  EXPECT_EQ(link::decode_chunk(huge, d), link::DecodeStatus::oversized);
+  Bytes other = theirs;
+  other[0] ^= 1;
+  EXPECT_EQ(link::decode_chunk(other, d), link::DecodeStatus::wrong_type);
+}
+
+// ------------------------------------------------------------------------------------------
+// memq:// in one process
+
+struct AckListener {
+  std::vector<coweld_lcm::job_ack_t> acks;
+  void on(const lcm::ReceiveBuffer*, const std::string&, const coweld_lcm::job_ack_t* m) {
+    acks.push_back(*m);
+  }
+};
+
+struct Memq : ::testing::Test {
+  lcm::LCM lcm{"memq://"};
+  ReplayGuard guard;
+  Bytes buffer = Bytes(1 << 20);
+  fw::JobReceiver rx{buffer, host_key().public_key, guard};
+  fw::CommandVerifier verifier{host_key().public_key, guard};
+
+  link::UploadOptions small_chunks() {
+    link::UploadOptions o;
+    o.chunk_size = 4096;
+    o.ack_timeout = 200ms;
+    return o;
+  }
+  bool holds(const Bytes& job, const Bytes& buf) const {
+    return std::equal(job.begin(), job.end(), buf.begin());
+  }
+};
+
+TEST_F(Memq, UploadIsAcceptedAndBytesAreIdentical) {
+  ASSERT_TRUE(lcm.good());
+  fw::LinkServer server(lcm, rx, verifier);
+  int accepted_calls = 0;
+  server.on_accept([&](fw::JobReceiver& r, char*, std::size_t) {
+    ++accepted_calls;
+    EXPECT_TRUE(r.job().valid());
+    return true;
+  });
+  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  const link::UploadResult r = up.upload(job_bytes(), 1);
+  EXPECT_TRUE(r.accepted()) << r.reason;
+  EXPECT_EQ(r.rounds, 1);
+  EXPECT_EQ(r.chunk_count, (job_bytes().size() + 4095) / 4096);
+  EXPECT_EQ(r.chunks_sent, r.chunk_count);
+  EXPECT_EQ(r.resends, 0u);
+  EXPECT_EQ(r.bytes, job_bytes().size());
+  EXPECT_EQ(r.crc32, crc32(job_bytes()));
+  EXPECT_EQ(accepted_calls, 1);
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+  EXPECT_EQ(rx.upload_id(), r.upload_id);
+}
+
+TEST_F(Memq, LostChunksAndAcksOnBothEndsStillComplete) {
+  fw::LinkServer::Options so;
+  so.chunk_loss = 0.15;
+  so.ack_loss = 0.3;
+  so.loss_seed = 11;
+  fw::LinkServer server(lcm, rx, verifier, so);
+  link::UploadOptions o = small_chunks();
+  o.chunk_loss = 0.15;
+  o.ack_loss = 0.3;
+  o.loss_seed = 5;
+  o.max_rounds = 40;
+  o.ack_timeout = 100ms;
+  link::JobUploader up(lcm, host_key().secret_key, o);
+  const link::UploadResult r = up.upload(job_bytes(), 1);
+  ASSERT_TRUE(r.accepted()) << r.reason << " after " << r.rounds << " rounds";
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+  EXPECT_GT(r.chunks_dropped, 0u);
+  EXPECT_GT(server.stats().chunks_dropped, 0u);
+  EXPECT_GT(r.resends, 0u);
+  EXPECT_GT(r.rounds, 1);
+  // Every transmission either arrived or was dropped on one of the two ends.
+  EXPECT_EQ(r.chunks_sent, r.chunks_dropped + server.stats().chunks_dropped + server.stats().chunks);
+  EXPECT_EQ(server.stats().chunks - rx.counters().duplicate_chunks, r.chunk_count);
+  std::printf("loss: %zu chunks, %zu sent (%zu dropped by host, %llu by controller), %d rounds, "
+              "acks %zu received / %zu dropped by host / %llu by controller\n",
+              r.chunk_count, r.chunks_sent, r.chunks_dropped,
+              static_cast<unsigned long long>(server.stats().chunks_dropped), r.rounds,
+              r.acks_received, r.acks_dropped,
+              static_cast<unsigned long long>(server.stats().acks_dropped));
+}
+
+TEST_F(Memq, EveryCommitAckLostGivesNoAnswerAndChangesNothingElse) {
+  fw::LinkServer::Options so;
+  so.ack_loss = 1.0;
+  fw::LinkServer server(lcm, rx, verifier, so);
+  link::UploadOptions o = small_chunks();
+  o.max_rounds = 3;
+  o.ack_timeout = 50ms;
+  link::JobUploader up(lcm, host_key().secret_key, o);
+  const link::UploadResult r = up.upload(job_bytes(), 1);
+  EXPECT_EQ(r.outcome, link::UploadOutcome::no_answer);
+  EXPECT_EQ(r.rounds, 1 + o.max_rounds) << "the first round sent chunks: progress";
+  EXPECT_EQ(r.chunks_sent, r.chunk_count) << "without an answer only the commit is repeated";
+  EXPECT_EQ(r.commits_sent, 4u);
+  // The controller did accept it (only its answers were lost).
+  EXPECT_EQ(rx.state(), fw::UploadState::accepted);
+}
+
+TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
+  fw::LinkServer server(lcm, rx, verifier);
+  const KeyPair stranger = generate_key_pair();
+  {
+    link::JobUploader up(lcm, stranger.secret_key, small_chunks());
+    const link::UploadResult r = up.upload(job_bytes(), 5);
+    EXPECT_EQ(r.outcome, link::UploadOutcome::rejected);
+    EXPECT_NE(r.reason.find("signature"), std::string::npos) << r.reason;
+    EXPECT_FALSE(rx.job().valid());
+  }
+  {
+    link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+    EXPECT_TRUE(up.upload(job_bytes(), 5).accepted());
+    rx.release();
+    const link::UploadResult r = up.upload(job_bytes(), 5);  // same sequence again
+    EXPECT_EQ(r.outcome, link::UploadOutcome::rejected);
+    EXPECT_NE(r.reason.find("replay"), std::string::npos) << r.reason;
+  }
+  EXPECT_EQ(server.counters().forged, 1u);
+  EXPECT_EQ(server.counters().replayed, 1u);
+
+  std::vector<fw::CommandCheck> got;
+  server.on_command([&](const fw::CommandCheck& c) { got.push_back(c); });
+  link::CommandSender unsigned_sender(lcm, std::nullopt);
+  link::CommandSender sender(lcm, host_key().secret_key);
+  link::CommandSender forger(lcm, stranger.secret_key);
+  unsigned_sender.send(fw::CommandKind::start, 6);
+  unsigned_sender.send(fw::CommandKind::estop, 0);
+  forger.send(fw::CommandKind::start, 7);
+  sender.send(fw::CommandKind::start, 8);
+  sender.send(fw::CommandKind::pause, 8);  // replayed
+  sender.send(fw::CommandKind::load, 9, rx.upload_id());
+  while (server.handle(0) > 0) {
+  }
+  ASSERT_EQ(got.size(), 6u);
+  EXPECT_EQ(got[0].verdict, fw::CommandVerdict::unsigned_);
+  EXPECT_EQ(got[1].verdict, fw::CommandVerdict::unverified);
+  EXPECT_TRUE(got[1].obey());
+  EXPECT_EQ(got[1].command.kind, fw::CommandKind::estop);
+  EXPECT_EQ(got[2].verdict, fw::CommandVerdict::forged);
+  EXPECT_EQ(got[3].verdict, fw::CommandVerdict::accepted);
+  EXPECT_EQ(got[3].command.id, 8u);
+  EXPECT_EQ(got[4].verdict, fw::CommandVerdict::replayed);
+  EXPECT_EQ(got[5].verdict, fw::CommandVerdict::accepted);
+  EXPECT_EQ(got[5].upload_id, rx.upload_id());
+  const fw::LinkCounters c = server.counters();
+  EXPECT_EQ(c.unsigned_messages, 2u);
+  EXPECT_EQ(c.forged, 2u);
+  EXPECT_EQ(c.replayed, 2u);
+}
+
+TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
+  fw::LinkServer server(lcm, rx, verifier);
+  const Bytes& job = job_bytes();
+  link::ChunkView c;
+  c.upload_id = 1;
+  c.count = static_cast<std::uint32_t>((job.size() + 4095) / 4096);
+  c.chunk_size = 4096;
+  c.total_size = job.size();
+  c.data = std::span(job).first(4096);
+  c.crc32 = crc32(c.data);
+  Bytes wire;
+  link::encode_chunk(c, wire);
+  lcm.publish(link::kChunkChannel, wire.data(), 40);                       // truncated header
+  lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size() - 7));  // data
+  const auto commit = link::make_commit(job, 1, 1, host_key().secret_key);
+  Bytes cw(static_cast<std::size_t>(commit.getEncodedSize()));
+  commit.encode(cw.data(), 0, static_cast<int>(cw.size()));
+  lcm.publish(link::kCommitChannel, cw.data(), 30);
+  const auto cmd = link::make_command(fw::CommandKind::start, 2, 0, &host_key().secret_key);
+  Bytes mw(static_cast<std::size_t>(cmd.getEncodedSize()));
+  cmd.encode(mw.data(), 0, static_cast<int>(mw.size()));
+  lcm.publish(link::kCommandChannel, mw.data(), static_cast<unsigned>(mw.size() - 1));
+  c.crc32 ^= 1;  // whole, but wrong CRC
+  link::encode_chunk(c, wire);
+  lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
+  while (server.handle(0) > 0) {
+  }
+  EXPECT_EQ(server.counters().truncated, 4u);
+  EXPECT_EQ(server.counters().bad_chunks, 1u);
+  EXPECT_EQ(rx.state(), fw::UploadState::idle);
+  EXPECT_EQ(guard.last(), 0u);
+}
+
+TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
+  fw::LinkServer server(lcm, rx, verifier);
+  link::UploadOptions o = small_chunks();
+  o.upload_id = 0xC0FFEE;
+  o.max_rounds = 1;
+  o.chunk_loss = 0.5;  // half the chunks and every answer lost: the upload gives up
+  o.ack_loss = 1.0;
+  const link::UploadResult first = link::JobUploader(lcm, host_key().secret_key, o)
+                                       .upload(job_bytes(), 1);
+  EXPECT_EQ(first.outcome, link::UploadOutcome::no_answer);
+  ASSERT_EQ(rx.state(), fw::UploadState::receiving);
+  const std::size_t missing = rx.chunk_count() - rx.received();
+  ASSERT_GT(missing, 0u);
+
+  o.max_rounds = 5;
+  o.chunk_loss = 0.0;
+  o.ack_loss = 0.0;
+  o.resume = true;
+  const link::UploadResult second = link::JobUploader(lcm, host_key().secret_key, o)
+                                        .upload(job_bytes(), 1);
+  ASSERT_TRUE(second.accepted()) << second.reason;
+  EXPECT_EQ(second.chunks_sent, missing);
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+  EXPECT_EQ(rx.counters().duplicate_chunks, 0u);
+}
+
+TEST_F(Memq, SecondUploadGoesToTheOtherBufferAndLeavesTheAcceptedJobAlone) {
+  Bytes buffer2(1 << 20);
+  fw::JobReceiver rx2(buffer2, host_key().public_key, guard);
+  fw::LinkServer server(lcm, rx, verifier);
+  // What the comms thread would do: once a job is staged, receive into the other buffer.
+  server.on_accept([&](fw::JobReceiver& r, char*, std::size_t) {
+    server.set_receiver(&r == &rx ? rx2 : rx);
+    return true;
+  });
+  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  const link::UploadResult a = up.upload(job_bytes(), 1);
+  ASSERT_TRUE(a.accepted()) << a.reason;
+  const Bytes second = test::make_link_test_job_bytes(150'000, 3);
+  const link::UploadResult b = up.upload(second, 2);
+  ASSERT_TRUE(b.accepted()) << b.reason;
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+  EXPECT_TRUE(holds(second, buffer2));
+  EXPECT_TRUE(rx.job().valid());
+  EXPECT_TRUE(rx2.job().valid());
+
+  // The first upload's commit repeated (its ack lost) after the switch: the same verdict.
+  AckListener acks;
+  lcm.subscribe(link::kAckChannel, &AckListener::on, &acks);
+  const auto commit = link::make_commit(second, b.upload_id, 2, host_key().secret_key);
+  lcm.publish(link::kCommitChannel, &commit);
+  while (lcm.handleTimeout(0) > 0) {
+  }
+  ASSERT_EQ(acks.acks.size(), 1u);
+  EXPECT_EQ(acks.acks[0].state, coweld_lcm::job_ack_t::ACCEPTED);
+
+  // Both buffers hold accepted jobs now (rx is current again): a third upload is refused
+  // as busy and touches neither.
+  const Bytes third = test::make_link_test_job_bytes(100'000, 4);
+  const link::UploadResult c = up.upload(third, 3);
+  EXPECT_EQ(c.outcome, link::UploadOutcome::rejected);
+  EXPECT_NE(c.reason.find("busy"), std::string::npos) << c.reason;
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+  EXPECT_TRUE(holds(second, buffer2));
+}
+
+TEST(LinkMessages, StatusAndTelemetryRoundTrip) {
+  fw::ControllerStatus s;
+  s.cycle = 1234;
+  s.t = 6.17;
+  s.state = fw::State::fault;
+  s.fault = fw::make_fault(fw::FaultKind::following_error, 1200, 1, 2, fw::kNoIndex, 0.03, 0.02);
+  s.last_command_id = 77;
+  s.last_command = fw::CommandKind::start;
+  s.last_result = fw::CommandResult::accepted;
+  s.active_slot = 1;
+  s.overruns = 3;
+  fw::LinkCounters lc;
+  lc.forged = 2;
+  lc.truncated = 5;
+  coweld_lcm::status_t m;
+  fw::to_lcm(s, lc, m);
+  Bytes w(static_cast<std::size_t>(m.getEncodedSize()));
+  ASSERT_EQ(m.encode(w.data(), 0, static_cast<int>(w.size())), static_cast<int>(w.size()));
+  coweld_lcm::status_t d;
+  ASSERT_EQ(d.decode(w.data(), 0, static_cast<int>(w.size())), static_cast<int>(w.size()));
+  EXPECT_EQ(d.cycle, 1234);
+  EXPECT_EQ(d.state_name, fw::to_string(fw::State::fault));
+  EXPECT_EQ(d.fault_kind, static_cast<std::int8_t>(fw::FaultKind::following_error));
+  EXPECT_EQ(d.fault_robot, 1);
+  EXPECT_EQ(d.fault_axis, 2);
+  EXPECT_EQ(d.fault_sensor, -1);
+  EXPECT_NE(d.fault_text.find("following error"), std::string::npos) << d.fault_text;
+  EXPECT_NE(d.fault_text.find("robot2"), std::string::npos) << d.fault_text;
+  EXPECT_EQ(d.last_command_id, 77);
+  EXPECT_EQ(d.last_result, coweld_lcm::status_t::RESULT_ACCEPTED);
+  EXPECT_EQ(d.active_slot, 1);
+  EXPECT_EQ(d.overruns, 3);
+  EXPECT_EQ(d.link_forged, 2);
+  EXPECT_EQ(d.link_truncated, 5);
+  s.active_slot = 0xFF;
+  s.fault = {};
+  fw::to_lcm(s, lc, m);
+  EXPECT_EQ(m.active_slot, -1);
+  EXPECT_TRUE(m.fault_text.empty());
+
+  fw::TelemetrySample t;
+  t.cycle = 9;
+  t.robot_count = 3;
+  t.transfer_count = 2;
+  for (int i = 0; i < 3; ++i)
+    for (int a = 0; a < 6; ++a) {
+      t.q[i][a] = i + 0.1 * a;
+      t.wrench[i][a] = -i - 0.01 * a;
+    }
+  t.external_error = {1, 2, 3, 4, 5, 6};
+  coweld_lcm::telemetry_t tm;
+  fw::to_lcm(t, 10, tm);
+  Bytes tw(static_cast<std::size_t>(tm.getEncodedSize()));
+  ASSERT_EQ(tm.encode(tw.data(), 0, static_cast<int>(tw.size())), static_cast<int>(tw.size()));
+  coweld_lcm::telemetry_t td;
+  ASSERT_EQ(td.decode(tw.data(), 0, static_cast<int>(tw.size())), static_cast<int>(tw.size()));
+  ASSERT_EQ(td.robot_count, 3);
+  ASSERT_EQ(td.q.size(), 3u);
+  EXPECT_EQ(td.decimation, 10);
+  EXPECT_DOUBLE_EQ(td.q[2][5], 2.5);
+  EXPECT_DOUBLE_EQ(td.wrench[1][3], -1.03);
+  EXPECT_DOUBLE_EQ(td.external_error[5], 6.0);
+}
+
+// ------------------------------------------------------------------------------------------
+// udpm, in a private network namespace (never in the default one)
+
+constexpr int kSkip = 77;
+constexpr const char* kUdpmUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+int udpm_child() {
+  if (::unshare(CLONE_NEWNET) != 0) {
+    std::perror("unshare(CLONE_NEWNET)");
+    return kSkip;
+  }
+  // From here on this process is alone in a fresh namespace: multicast stays on its lo.
+  if (std::system("ip link set lo up && ip route add 224.0.0.0/4 dev lo") != 0) return kSkip;
+  lcm::LCM host(kUdpmUrl);
+  lcm::LCM controller(kUdpmUrl);
+  if (!host.good() || !controller.good()) {
+    std::fprintf(stderr, "udpm: LCM not good in the namespace\n");
+    return kSkip;
+  }
+  ReplayGuard guard;
+  Bytes buffer(1 << 20);
+  fw::JobReceiver rx(buffer, host_key().public_key, guard);
+  fw::CommandVerifier verifier(host_key().public_key, guard);
+  fw::LinkServer::Options so;
+  so.chunk_loss = 0.05;
+  so.ack_loss = 0.2;
+  fw::LinkServer server(controller, rx, verifier, so);
+  std::atomic<bool> stop{false};
+  std::thread comms([&] {
+    while (!stop.load()) server.handle(20);
+  });
+  link::UploadOptions o;
+  o.chunk_size = 4096;
+  o.window = 64 * 1024;  // well inside a stock UDP receive buffer
+  o.ack_timeout = 500ms;
+  o.max_rounds = 20;
+  o.chunk_loss = 0.1;
+  o.loss_seed = 3;
+  link::JobUploader up(host, host_key().secret_key, o);
+  const link::UploadResult r = up.upload(job_bytes(), 1);
+  stop = true;
+  comms.join();
+  if (!r.accepted()) {
+    std::fprintf(stderr, "udpm: upload %s: %s\n", link::to_string(r.outcome), r.reason.c_str());
+    return 1;
+  }
+  if (!std::equal(job_bytes().begin(), job_bytes().end(), buffer.begin())) {
+    std::fprintf(stderr, "udpm: bytes differ\n");
+    return 2;
+  }
+  if (r.chunks_dropped == 0 || r.resends == 0) {
+    std::fprintf(stderr, "udpm: the injected loss did not happen\n");
+    return 3;
+  }
+  std::printf("udpm: %zu bytes, %zu chunks, %zu sent, %zu dropped by the host, %llu by the "
+              "controller, %d rounds, %.3f s\n",
+              r.bytes, r.chunk_count, r.chunks_sent, r.chunks_dropped,
+              static_cast<unsigned long long>(server.stats().chunks_dropped), r.rounds, r.seconds);
+  return 0;
+}
+
+TEST(Udpm, UploadInAPrivateNetworkNamespace) {
+  (void)job_bytes();  // build the job before forking
+  (void)host_key();
+  std::fflush(nullptr);
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int code = udpm_child();
+    std::fflush(nullptr);
+    ::_exit(code);
+  }
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "child died, status " << status;
+  if (WEXITSTATUS(status) == kSkip) GTEST_SKIP() << "cannot make a private network namespace";
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+// The controller refuses a job that passed the link's checks (e.g. for another cell): the host
+// hears REJECTED with the controller's reason, and the receiver is free for the next upload.
+TEST_F(Memq, AJobTheControllerRefusesIsRejectedWithItsReason) {
+  ASSERT_TRUE(lcm.good());
+  fw::LinkServer server(lcm, rx, verifier);
+  server.on_accept([&](fw::JobReceiver&, char* why, std::size_t n) {
+    std::snprintf(why, n, "job robot 2 is 'robot9', the controller's is 'robot2'");
+    return false;
+  });
+  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  const link::UploadResult r = up.upload(job_bytes(), 1);
+  EXPECT_FALSE(r.accepted());
+  EXPECT_NE(r.reason.find("robot9"), std::string::npos) << r.reason;
+  EXPECT_FALSE(rx.holding());
+}
+
+}  // namespace
+}  // namespace coweld
