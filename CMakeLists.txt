@@ -77,3 +77,64 @@ if(COWELD_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+
+# --- Installation and Debian packages ---------------------------------------------------------
+# `cmake --install` or `cpack -G DEB` (two packages, Debian 12):
+#   coweld-fw   (component fw):   /usr/bin/coweld-fw, the shipped data (robots, cells, controller
+#                                 configs) in /usr/share/coweld, the systemd unit, sysusers and
+#                                 udev files, tools/preflight (and tools/latency when present).
+#   coweld-host (component host): /usr/bin/coweld and tools/flash; depends on coweld-fw of the
+#                                 same version for the data files (and its in-process simulation
+#                                 uses the same firmware core and configs).
+# Installed programs find the data through common/data_paths.cpp: <exe>/../share/coweld.
+include(GNUInstallDirs)
+set(COWELD_SHARE "${CMAKE_INSTALL_DATADIR}/coweld")
+install(TARGETS coweld RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}" COMPONENT host)
+if(TARGET coweld-fw)
+  install(TARGETS coweld-fw RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}" COMPONENT fw)
+endif()
+install(DIRECTORY data/robots data/cells data/controllers DESTINATION "${COWELD_SHARE}"
+  COMPONENT fw FILES_MATCHING PATTERN "*.yaml")
+install(FILES data/systemd/coweld-fw.service DESTINATION lib/systemd/system COMPONENT fw)
+install(FILES data/systemd/coweld.sysusers DESTINATION lib/sysusers.d RENAME coweld.conf COMPONENT fw)
+install(FILES data/systemd/60-coweld.rules DESTINATION lib/udev/rules.d COMPONENT fw)
+install(FILES data/systemd/80-coweld-can.network DESTINATION "${COWELD_SHARE}/systemd" COMPONENT fw)
+install(PROGRAMS tools/preflight DESTINATION "${COWELD_SHARE}/tools" COMPONENT fw)
+if(EXISTS "${PROJECT_SOURCE_DIR}/tools/latency")
+  install(PROGRAMS tools/latency DESTINATION "${COWELD_SHARE}/tools" COMPONENT fw)
+endif()
+install(PROGRAMS tools/flash DESTINATION "${COWELD_SHARE}/tools" COMPONENT host)
+
+set(CPACK_GENERATOR DEB)
+set(CPACK_PACKAGE_NAME coweld)
+set(CPACK_PACKAGE_VENDOR "coweld")
+set(CPACK_PACKAGE_CONTACT "coweld maintainers <coweld@localhost>")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEB_COMPONENT_INSTALL ON)
+set(CPACK_COMPONENTS_ALL fw host)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # coweld-fw_0.1.0_amd64.deb
+set(CPACK_DEBIAN_PACKAGE_SECTION misc)
+set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
+set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "https://example.invalid/coweld")
+# Runtime libraries of Debian 12 (checked with dpkg -S on the .so files each program NEEDs).
+set(COWELD_DEB_BASE "libc6 (>= 2.36), libstdc++6 (>= 12), libgcc-s1 (>= 3.0), libyaml-cpp0.7 (>= 0.7.0), zlib1g (>= 1:1.2.13)")
+set(CPACK_DEBIAN_FW_PACKAGE_NAME coweld-fw)
+# A description's first line is the package synopsis.
+set(CPACK_DEBIAN_FW_DESCRIPTION "coweld controller firmware for a PREEMPT_RT board
+coweld-fw runs the welding cell's real-time cyclic executive (CiA 402 over SocketCAN,
+wrist F/T sensors over UDP, signed jobs over LCM) as the systemd service coweld-fw,
+with the shipped robot, cell and controller files and tools/preflight.")
+set(CPACK_DEBIAN_FW_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18)")
+set(CPACK_DEBIAN_FW_PACKAGE_RECOMMENDS "iproute2, can-utils")
+set(CPACK_DEBIAN_FW_PACKAGE_CONTROL_EXTRA
+  "${PROJECT_SOURCE_DIR}/data/systemd/postinst;${PROJECT_SOURCE_DIR}/data/systemd/prerm")
+set(CPACK_DEBIAN_FW_PACKAGE_CONTROL_STRICT_PERMISSION ON)
+set(CPACK_DEBIAN_HOST_PACKAGE_NAME coweld-host)
+set(CPACK_DEBIAN_HOST_DESCRIPTION "coweld host tools: plan, check, upload and monitor welding jobs
+The coweld command line: cell planning (GA), OctoMap collision checks, the job compiler
+and signer, the uploader and monitor over LCM, the in-process simulation, tools/flash.")
+set(CPACK_DEBIAN_HOST_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18), liboctomap1.9 (>= 1.9.7), libfcl0.7 (>= 0.7.0), libccd2 (>= 2.0), coweld-fw (= ${PROJECT_VERSION})")
+set(CPACK_DEBIAN_HOST_PACKAGE_RECOMMENDS "openssh-client")
+# tests/unit/test_busload_cli.cpp (DebDepends) checks that these lists name the package of
+# every library the built programs NEED (dpkg -S), so a library linked later is not forgotten.
+include(CPack)

@@ -13,6 +13,13 @@ fs::path data_dir() {
 #ifdef COWELD_DATA_DIR
   if (fs::is_directory(COWELD_DATA_DIR)) return fs::path(COWELD_DATA_DIR);
 #endif
+  // An installed program: <prefix>/bin/coweld finds <prefix>/share/coweld, whatever the prefix.
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  if (!ec) {
+    const fs::path installed = exe.parent_path().parent_path() / "share" / "coweld";
+    if (fs::is_directory(installed / "robots", ec)) return installed;
+  }
   return fs::path("/usr/share/coweld");
 }
 

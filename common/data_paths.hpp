@@ -8,7 +8,8 @@
 namespace coweld {
 
 /// The data folder: $COWELD_DATA_DIR if set, else the source tree's data/ when it exists
-/// (a build tree), else /usr/share/coweld (an installed package).
+/// (a build tree), else <prefix>/share/coweld next to the running program's <prefix>/bin
+/// (an install with any prefix), else /usr/share/coweld (an installed package).
 std::filesystem::path data_dir();
 
 /// A robot given by name (looked up as <data_dir>/robots/<name>.yaml) or by a path to a

@@ -1,0 +1,439 @@
+#include "firmware/fw_config.hpp"
+
+#include "common/cell_file.hpp"
+#include "common/data_paths.hpp"
+#include "common/robot_file.hpp"
+#include "common/yaml_reader.hpp"
+
+#include <arpa/inet.h>
+
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iterator>
+#include <limits>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+namespace coweld::fw {
+namespace fs = std::filesystem;
+
+const char* to_string(CanKind k) noexcept {
+  switch (k) {
+    case CanKind::inproc: return "inproc";
+    case CanKind::socketcan: return "socketcan";
+    case CanKind::udp: return "udp";
+  }
+  return "?";
+}
+
+CanBusLoadConfig bus_load_config(const FwRobotConfig& robot) {
+  CanBusLoadConfig c;
+  switch (robot.can.kind) {
+    case CanKind::socketcan: c.bus = robot.can.interface; break;
+    case CanKind::udp: c.bus = "udp:" + std::to_string(robot.can.local_port); break;
+    case CanKind::inproc: c.bus = "inproc:" + robot.name; break;
+  }
+  c.axes = kAxes;
+  c.bitrate = robot.can.bitrate;
+  c.heartbeat_period =
+      robot.heartbeat_timeout > 0 ? robot.heartbeat_timeout / kHeartbeatsPerTimeout : 0.0;
+  return c;
+}
+
+namespace {
+
+constexpr std::string_view kFormat = "coweld-fw/1";
+constexpr std::size_t kMaxRobots = 8;
+
+std::string ms(double seconds) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f ms", 1e3 * seconds);
+  return b;
+}
+
+// A relative path in the config is relative to the config's own folder, so that a config and
+// its key file can be copied together anywhere.
+fs::path relative_to(const fs::path& dir, const std::string& ref) {
+  const fs::path p(ref);
+  return p.is_absolute() ? p : (dir / p).lexically_normal();
+}
+
+fs::path resolve_model(const YamlValue& model, const fs::path& dir) {
+  const std::string ref = model.text();
+  const fs::path given(ref);
+  if (given.is_absolute()) {
+    if (fs::is_regular_file(given)) return given;
+    model.fail("robot file '" + ref + "' does not exist");
+  }
+  // Next to the config, then the shipped layout (controllers/ beside robots/), then by name.
+  for (const fs::path& p : {dir / given, dir / (ref + ".yaml"), dir / ".." / "robots" / given,
+                            dir / ".." / "robots" / (ref + ".yaml")}) {
+    if (fs::is_regular_file(p)) return p.lexically_normal();
+  }
+  try {
+    return resolve_robot_file(ref);
+  } catch (const std::runtime_error& e) {
+    model.fail(std::string("unknown robot model: ") + e.what() + "; also looked in " +
+               dir.string());
+  }
+}
+
+fs::path resolve_sim_cell(const YamlValue& cell, const fs::path& dir) {
+  const std::string ref = cell.text();
+  const fs::path given(ref);
+  if (given.is_absolute()) {
+    if (fs::is_regular_file(given)) return given;
+    cell.fail("cell file '" + ref + "' does not exist");
+  }
+  for (const fs::path& p : {dir / given, dir / ".." / "cells" / given, data_dir() / "cells" / given}) {
+    if (fs::is_regular_file(p)) return p.lexically_normal();
+  }
+  const std::string name = given.extension() == ".yaml" && !given.has_parent_path()
+                               ? given.stem().string()
+                               : ref;
+  try {
+    return resolve_cell_file(name);
+  } catch (const std::runtime_error& e) {
+    cell.fail(std::string("no such cell: ") + e.what() + "; also looked in " + dir.string());
+  }
+}
+
+int hex_digit(char c) {
+  if (c >= '0' && c <= '9') return c - '0';
+  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
+  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
+  return -1;
+}
+
+// Empty optional and a reason when `text` is not 64 hex characters.
+std::optional<std::array<std::uint8_t, 32>> parse_hex_key(const std::string& text, std::string& why) {
+  if (text.size() != 64) {
+    why = "expected 64 hex characters (an Ed25519 public key), got " + std::to_string(text.size()) +
+          " characters";
+    return std::nullopt;
+  }
+  std::array<std::uint8_t, 32> key{};
+  for (std::size_t i = 0; i < 32; ++i) {
+    const int hi = hex_digit(text[2 * i]);
+    const int lo = hex_digit(text[2 * i + 1]);
+    if (hi < 0 || lo < 0) {
+      const std::size_t bad = hi < 0 ? 2 * i : 2 * i + 1;
+      why = "character " + std::to_string(bad + 1) + " ('" + std::string(1, text[bad]) +
+            "') is not a hex digit";
+      return std::nullopt;
+    }
+    key[i] = static_cast<std::uint8_t>(hi * 16 + lo);
+  }
+  return key;
+}
+
+std::string trim(const std::string& s) {
+  std::size_t b = 0;
+  std::size_t e = s.size();
+  while (b < e && std::isspace(static_cast<unsigned char>(s[b])) != 0) ++b;
+  while (e > b && std::isspace(static_cast<unsigned char>(s[e - 1])) != 0) --e;
+  return s.substr(b, e - b);
+}
+
+// A key file holds the key as 64 hex characters (surrounding white space ignored) or as the
+// 32 raw bytes libsodium writes.
+std::array<std::uint8_t, 32> read_key_file(const YamlValue& v, const fs::path& dir) {
+  const fs::path file = relative_to(dir, v.text());
+  if (!fs::is_regular_file(file)) {
+    v.fail("key file '" + file.string() +
+           "' does not exist (a relative path is relative to this config's folder)");
+  }
+  std::ifstream in(file, std::ios::binary);
+  if (!in) v.fail("cannot read key file '" + file.string() + "'");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = trim(bytes);
+  if (bytes.size() == 32 && text.size() != 64) {
+    std::array<std::uint8_t, 32> key{};
+    for (std::size_t i = 0; i < 32; ++i) key[i] = static_cast<std::uint8_t>(bytes[i]);
+    return key;
+  }
+  std::string why;
+  const auto key = parse_hex_key(text, why);
+  if (!key) v.fail("key file '" + file.string() + "': " + why + " (or 32 raw bytes)");
+  return *key;
+}
+
+FwCanConfig read_can(const YamlValue& c, bool sim) {
+  FwCanConfig can;
+  const YamlValue kind = c.at("kind");
+  const std::string k = kind.choice({"inproc", "socketcan", "udp"});
+  if (k == "inproc") {
+    c.allow_keys({"kind", "bitrate"});
+    can.kind = CanKind::inproc;
+    if (!sim) kind.fail("'inproc' is the simulated board's bus: add a 'sim' section or use socketcan or udp");
+  } else if (k == "socketcan") {
+    c.allow_keys({"kind", "interface", "bitrate"});
+    can.kind = CanKind::socketcan;
+    const YamlValue iface = c.at("interface");
+    can.interface = iface.text();
+    // IFNAMSIZ is 16 including the terminator.
+    if (can.interface.size() > 15) iface.fail("an interface name has at most 15 characters");
+  } else {
+    c.allow_keys({"kind", "local_port", "remote", "bitrate"});
+    can.kind = CanKind::udp;
+    can.local_port = static_cast<std::uint16_t>(c.at("local_port").integer_in(1, 65535));
+    const YamlValue remote = c.at("remote");
+    can.remote = remote.text();
+    const auto colon = can.remote.rfind(':');
+    bool ok = colon != std::string::npos && colon > 0 && colon + 1 < can.remote.size();
+    if (ok) {
+      const std::string port = can.remote.substr(colon + 1);
+      ok = port.size() <= 5 && port.find_first_not_of("0123456789") == std::string::npos &&
+           std::stoi(port) >= 1 && std::stoi(port) <= 65535;
+    }
+    if (!ok) remote.fail("expected \"address:port\" (e.g. \"127.0.0.1:20000\"), got '" + can.remote + "'");
+  }
+  // Classic CAN: 10 kbit/s .. 1 Mbit/s.
+  if (const auto b = c.find("bitrate")) can.bitrate = b->number_in(10e3, 1e6);
+  return can;
+}
+
+FwFtConfig read_ft(const YamlValue& f, bool sim) {
+  f.allow_keys({"address", "port", "counts_per_force", "counts_per_torque", "rate"});
+  FwFtConfig ft;
+  if (const auto a = f.find("address")) {
+    ft.address = a->text();
+    in_addr addr{};
+    if (inet_pton(AF_INET, ft.address.c_str(), &addr) != 1) {
+      a->fail("expected an IPv4 address such as 192.168.1.10, got '" + ft.address + "'");
+    }
+  }
+  const YamlValue port = f.at("port");
+  ft.port = static_cast<std::uint16_t>(port.integer_in(0, 65535));
+  if (ft.port == 0 && !sim) port.fail("port 0 (the simulated sensor) needs a 'sim' section");
+  if (const auto v = f.find("counts_per_force")) ft.counts_per_force = v->positive();
+  if (const auto v = f.find("counts_per_torque")) ft.counts_per_torque = v->positive();
+  if (const auto v = f.find("rate")) ft.rate = v->number_in(1.0, 10000.0);
+  return ft;
+}
+
+FwRobotConfig read_robot(const YamlValue& r, const fs::path& dir, bool sim, double period,
+                         std::uint32_t ft_timeout_cycles) {
+  r.allow_keys({"name", "model", "can", "nodes", "counts_per_rad", "zero_counts",
+                "heartbeat_timeout", "ft"});
+  FwRobotConfig robot;
+  robot.name = r.at("name").text();
+  const YamlValue model = r.at("model");
+  robot.model_name = model.text();
+  robot.model = load_robot_file(resolve_model(model, dir));
+  robot.can = read_can(r.at("can"), sim);
+
+  const YamlValue nodes = r.at("nodes");
+  const auto node_items = nodes.items(kAxes, kAxes);
+  for (std::size_t i = 0; i < node_items.size(); ++i) {
+    robot.nodes[i] = static_cast<std::uint8_t>(node_items[i].integer_in(1, 127));
+    for (std::size_t j = 0; j < i; ++j) {
+      if (robot.nodes[j] == robot.nodes[i]) {
+        node_items[i].fail("node " + std::to_string(robot.nodes[i]) + " is also joint " +
+                           std::to_string(j + 1) + "'s: each drive on a bus needs its own node id");
+      }
+    }
+  }
+
+  const YamlValue cpr = r.at("counts_per_rad");
+  const auto cpr_items = cpr.items(kAxes, kAxes);
+  for (int i = 0; i < kAxes; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    robot.counts_per_rad[i] = cpr_items[k].number();
+    if (robot.counts_per_rad[i] == 0.0) cpr_items[k].fail("must be non-zero (its sign sets the direction)");
+  }
+  const auto zc_items = r.find("zero_counts");
+  if (zc_items) {
+    const auto items = zc_items->items(kAxes, kAxes);
+    for (std::size_t i = 0; i < items.size(); ++i) {
+      robot.zero_counts[i] = static_cast<std::int32_t>(items[i].integer_in(
+          std::numeric_limits<std::int32_t>::min(), std::numeric_limits<std::int32_t>::max()));
+    }
+  }
+  // CSP targets are 32-bit counts: the whole joint range must map into them.
+  for (int i = 0; i < kAxes; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const double reach = std::max(std::abs(robot.model.limits.lower[i]), std::abs(robot.model.limits.upper[i]));
+    const double extreme = std::abs(robot.counts_per_rad[i]) * reach + std::abs(static_cast<double>(robot.zero_counts[k]));
+    if (extreme > static_cast<double>(std::numeric_limits<std::int32_t>::max())) {
+      cpr_items[k].fail("joint " + std::to_string(i + 1) + "'s range (" + std::to_string(reach) +
+                        " rad) at this scaling needs " + std::to_string(extreme) +
+                        " counts, beyond a 32-bit position");
+    }
+  }
+
+  if (const auto h = r.find("heartbeat_timeout")) {
+    robot.heartbeat_timeout = h->non_negative();
+    if (robot.heartbeat_timeout > 0 && robot.heartbeat_timeout < 2.0 * period) {
+      h->fail("must be 0 (not monitored) or at least two cycles (" + ms(2.0 * period) + ")");
+    }
+  }
+  if (const auto f = r.find("ft")) {
+    robot.ft = read_ft(*f, sim);
+    // At least one sample must arrive within the F/T timeout, or the sensor always times out.
+    const double sample = 1.0 / robot.ft->rate;
+    if (sample > ft_timeout_cycles * period) {
+      f->at("rate").fail(std::to_string(robot.ft->rate) + " Hz is one sample every " + ms(sample) +
+                         ", longer than the F/T timeout of " + std::to_string(ft_timeout_cycles) +
+                         " cycles (" + ms(ft_timeout_cycles * period) + ")");
+    }
+  }
+  return robot;
+}
+
+FwSafetyConfig read_safety(const YamlValue& s) {
+  s.allow_keys({"speed_factor", "following_window", "position_margin", "ft_timeout_cycles",
+                "drive_timeout_cycles"});
+  FwSafetyConfig c;
+  if (const auto v = s.find("speed_factor")) {
+    c.speed_factor = v->number_in(0.0, 1.0);
+    if (!(c.speed_factor > 0)) v->fail("must be > 0 (a factor on the data-sheet joint speeds)");
+  }
+  if (const auto v = s.find("following_window")) c.following_window = v->number_in(1e-5, 0.5);
+  if (const auto v = s.find("position_margin")) c.position_margin = v->number_in(0.0, 0.2);
+  if (const auto v = s.find("ft_timeout_cycles")) c.ft_timeout_cycles = static_cast<std::uint32_t>(v->integer_in(1, 1000));
+  if (const auto v = s.find("drive_timeout_cycles")) c.drive_timeout_cycles = static_cast<std::uint32_t>(v->integer_in(1, 1000));
+  return c;
+}
+
+FwRtConfig read_rt(const YamlValue& r) {
+  r.allow_keys({"priority", "cpu", "lock_memory"});
+  FwRtConfig c;
+  if (const auto v = r.find("priority")) c.priority = static_cast<int>(v->integer_in(1, 99));
+  if (const auto v = r.find("cpu")) c.cpu = static_cast<int>(v->integer_in(-1, 1023));
+  if (const auto v = r.find("lock_memory")) c.lock_memory = v->boolean();
+  return c;
+}
+
+// One bus per robot: two robots on one interface or port would share its bandwidth, which the
+// per-robot load check does not count.
+void check_distinct_buses(const std::vector<FwRobotConfig>& robots, const std::vector<YamlValue>& items) {
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      const FwCanConfig& a = robots[i].can;
+      const FwCanConfig& b = robots[j].can;
+      if (a.kind == CanKind::inproc || a.kind != b.kind) continue;
+      const bool same = a.kind == CanKind::socketcan ? a.interface == b.interface
+                                                     : a.local_port == b.local_port;
+      if (same) {
+        items[i].at("can").fail("robot '" + robots[i].name + "' uses the same bus as robot '" +
+                                robots[j].name + "' (" + bus_load_config(robots[i]).bus +
+                                "): one CAN bus per robot");
+      }
+    }
+  }
+}
+
+void check_against_cell(const YamlValue& where, const fs::path& cell_file,
+                        const std::vector<FwRobotConfig>& robots, const std::vector<YamlValue>& items) {
+  const CellModel cell = load_cell_file(cell_file);
+  auto list = [](auto&& names) {
+    std::string s;
+    for (const auto& n : names) s += (s.empty() ? "" : ", ") + n;
+    return s;
+  };
+  std::vector<std::string> mine, theirs;
+  for (const auto& r : robots) mine.push_back(r.name + " (" + r.model.name + ")");
+  for (const auto& r : cell.robots) theirs.push_back(r.name + " (" + r.model.name + ")");
+  if (mine != theirs) {
+    where.fail("the cell's robots are " + list(theirs) + " but this config has " + list(mine) +
+               " (same names and models in the same order)");
+  }
+  for (std::size_t i = 0; i < robots.size(); ++i) {
+    if (cell.robots[i].role == RobotRole::transfer && !robots[i].ft) {
+      items[i].fail("robot '" + robots[i].name + "' is a transfer robot in " + cell_file.string() +
+                    ": it needs its wrist F/T sensor ('ft')");
+    }
+  }
+}
+
+FwConfig read(const fs::path& file, bool check_load) {
+  const YamlValue root = YamlValue::load_file(file, "controller");
+  root.allow_keys({"format", "name", "period", "overrun_limit", "lcm_url", "host_public_key",
+                   "host_public_key_file", "job_capacity_mb", "telemetry_decimation", "rt",
+                   "bus_load_limit", "safety", "robots", "sim"});
+  require_format(root, kFormat);
+  const fs::path dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
+  FwConfig c;
+  c.file = file;
+  c.name = root.at("name").text();
+  if (const auto v = root.find("period")) {
+    c.period = v->number_in(0.0, 0.1);
+    if (!(c.period > 0)) v->fail("must be > 0 s");
+  }
+  if (const auto v = root.find("overrun_limit")) c.overrun_limit = static_cast<std::uint32_t>(v->integer_in(1, 1000));
+  if (const auto v = root.find("lcm_url")) {
+    c.lcm_url = v->text();
+    const auto sep = c.lcm_url.find("://");
+    static const std::set<std::string> providers{"udpm", "memq", "tcpq", "mpudpm", "file"};
+    if (sep == std::string::npos || providers.count(c.lcm_url.substr(0, sep)) == 0) {
+      v->fail("expected an LCM URL (udpm://, memq://, tcpq://, mpudpm:// or file://), got '" +
+              c.lcm_url + "'");
+    }
+  }
+  const auto key = root.find("host_public_key");
+  const auto key_file = root.find("host_public_key_file");
+  if (key && key_file) key_file->fail("give either 'host_public_key' or 'host_public_key_file', not both");
+  if (key) {
+    std::string why;
+    c.host_public_key = parse_hex_key(trim(key->text()), why);
+    if (!c.host_public_key) key->fail(why);
+  }
+  if (key_file) c.host_public_key = read_key_file(*key_file, dir);
+  if (const auto v = root.find("job_capacity_mb")) {
+    c.job_capacity = static_cast<std::size_t>(v->integer_in(1, 1024)) << 20;
+  }
+  if (const auto v = root.find("telemetry_decimation")) {
+    c.telemetry_decimation = static_cast<std::uint32_t>(v->integer_in(1, 10000));
+  }
+  if (const auto v = root.find("rt")) c.rt = read_rt(*v);
+  const auto limit = root.find("bus_load_limit");
+  if (limit) {
+    c.bus_load_limit = limit->number_in(0.0, 1.0);
+    if (!(c.bus_load_limit > 0)) limit->fail("must be > 0 (a fraction of the bus, 0.8 = 80 %)");
+  }
+  if (const auto v = root.find("safety")) c.safety = read_safety(*v);
+
+  const auto sim = root.find("sim");
+  if (sim) {
+    sim->allow_keys({"cell"});
+    c.sim_cell = resolve_sim_cell(sim->at("cell"), dir);
+  }
+
+  const YamlValue robots = root.at("robots");
+  const auto items = robots.items(1, kMaxRobots);
+  for (const auto& r : items) {
+    FwRobotConfig robot = read_robot(r, dir, sim.has_value(), c.period, c.safety.ft_timeout_cycles);
+    for (const auto& other : c.robots) {
+      if (other.name == robot.name) r.at("name").fail("robot name '" + robot.name + "' used twice");
+    }
+    c.robots.push_back(std::move(robot));
+  }
+  check_distinct_buses(c.robots, items);
+  if (sim) check_against_cell(sim->at("cell"), *c.sim_cell, c.robots, items);
+
+  if (check_load) {
+    for (std::size_t i = 0; i < c.robots.size(); ++i) {
+      const CanBusLoadConfig bus = bus_load_config(c.robots[i]);
+      const std::string problem = can_bus_load_problem(bus, c.period, c.bus_load_limit);
+      if (!problem.empty()) {
+        const bool fits_at_all = can_bus_load(bus, c.period).load <= 1.0;
+        items[i].at("can").fail("robot '" + c.robots[i].name + "': " + problem + "; lengthen 'period'" +
+                                (fits_at_all ? " or raise 'bus_load_limit'" : " (the frames do not fit in one cycle)"));
+      }
+    }
+  }
+  return c;
+}
+
+}  // namespace
+
+FwConfig read_fw_config(const fs::path& file) { return read(file, true); }
+
+FwConfig read_fw_config_without_load_check(const fs::path& file) { return read(file, false); }
+
+}  // namespace coweld::fw

@@ -1,0 +1,136 @@
+#pragma once
+// The controller's configuration: what coweld-fw reads at start-up (--config FILE, YAML,
+// format coweld-fw/1). Everything the controller knows about its cell that a job does not
+// carry: its period, its robots' kinematic models, how each robot's drives are reached (one
+// CAN bus per robot, CiA 402 node ids, encoder scaling), where each wrist F/T sensor streams
+// from, the safety margins, the host's public key, the LCM URL and the RT settings.
+//
+// A job is checked against it at load: same robot names and models in the same order, the
+// same period, limits inside the configured ones (firmware/job_admission.hpp).
+//
+// Start-up only (not RT): read_fw_config throws std::runtime_error with "file:line:col: key:
+// what" for every bad value (common/yaml_reader.hpp).
+//
+// Example (data/controllers/paper-sim.yaml is the shipped one):
+//   format: coweld-fw/1
+//   name: paper-sim
+//   period: 0.005                  # s; 0.002, 0.004 and 0.005 are supported
+//   overrun_limit: 3               # overruns in a row -> E-stop
+//   lcm_url: memq://               # udpm://239.255.76.67:7667?ttl=0 on a real network
+//   host_public_key: 64 hex chars  # Ed25519; or host_public_key_file: path (relative to this file)
+//   job_capacity_mb: 32            # each of the two job buffers (active and staging)
+//   telemetry_decimation: 10       # publish one telemetry sample every N cycles
+//   rt: {priority: 80, cpu: 1, lock_memory: true}
+//   bus_load_limit: 0.8            # refuse a bus above this worst-case load
+//   safety: {speed_factor: 1.0, following_window: 0.02, position_margin: 0.0,
+//            ft_timeout_cycles: 3, drive_timeout_cycles: 3}
+//   robots:
+//     - name: robot1
+//       model: er16-1600           # robot file, as in a cell file
+//       can: {kind: socketcan, interface: can0, bitrate: 1000000}
+//            # kind: inproc (simulated board only) | socketcan | udp (cannelloni:
+//            #   local_port, remote: "127.0.0.1:20000")
+//       nodes: [1, 2, 3, 4, 5, 6]
+//       counts_per_rad: [83443.0, ...]   # one per joint; the sign sets the direction
+//       zero_counts: [0, 0, 0, 0, 0, 0]  # optional
+//       heartbeat_timeout: 0.2           # optional, s
+//       ft: {address: 192.168.1.10, port: 49152, counts_per_force: 1000000,
+//            counts_per_torque: 1000000, rate: 1000}   # transfer robots
+//   sim:                           # the simulated board only
+//     cell: paper.yaml             # the cell as built: plant, calibration errors, disturbance
+
+#include "common/can_bus_load.hpp"
+#include "common/robot_model.hpp"
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace coweld::fw {
+
+enum class CanKind : std::uint8_t { inproc, socketcan, udp };
+const char* to_string(CanKind k) noexcept;
+
+struct FwCanConfig {
+  CanKind kind = CanKind::inproc;
+  std::string interface;   // socketcan: can0
+  double bitrate = 1e6;    // bit/s, for the bus-load check
+  std::uint16_t local_port = 0;  // udp
+  std::string remote;            // udp: "address:port"
+};
+
+struct FwFtConfig {
+  std::string address = "127.0.0.1";
+  std::uint16_t port = 49152;  // 0 on the simulated board: the simulated sensor's port
+  double counts_per_force = 1e6;
+  double counts_per_torque = 1e6;
+  double rate = 1000.0;  // Hz
+};
+
+struct FwRobotConfig {
+  std::string name;
+  std::string model_name;  // as written (e.g. er16-1600)
+  RobotModel model;        // loaded from the robot file
+  FwCanConfig can;
+  std::array<std::uint8_t, kAxes> nodes{};
+  Joints counts_per_rad = Joints::Zero();
+  std::array<std::int32_t, kAxes> zero_counts{};
+  double heartbeat_timeout = 0.2;
+  std::optional<FwFtConfig> ft;
+};
+
+struct FwSafetyConfig {
+  double speed_factor = 1.0;       // joint speed limit = max_velocity * factor
+  double following_window = 0.02;  // rad, every joint
+  double position_margin = 0.0;    // rad beyond the joint range
+  std::uint32_t ft_timeout_cycles = 3;
+  std::uint32_t drive_timeout_cycles = 3;
+};
+
+struct FwRtConfig {
+  int priority = 80;  // SCHED_FIFO 1..99
+  int cpu = -1;       // -1: no pinning
+  bool lock_memory = true;
+};
+
+struct FwConfig {
+  std::filesystem::path file;  // where it was read from (for messages)
+  std::string name;
+  double period = 0.005;
+  std::uint32_t overrun_limit = 3;
+  std::string lcm_url = "memq://";
+  std::optional<std::array<std::uint8_t, 32>> host_public_key;
+  std::size_t job_capacity = 32u << 20;  // bytes per job buffer
+  std::uint32_t telemetry_decimation = 10;
+  FwRtConfig rt;
+  double bus_load_limit = 0.8;
+  FwSafetyConfig safety;
+  std::vector<FwRobotConfig> robots;
+  std::optional<std::filesystem::path> sim_cell;  // resolved path
+};
+
+/// Reads and checks a controller configuration (throws std::runtime_error naming file, line,
+/// key). Checks: known format, period in (0, 0.1], robots 1..8 with unique names, six unique
+/// nodes 1..127 per robot, counts_per_rad finite and non-zero, bus load of each robot's bus
+/// within bus_load_limit at the period (common/can_bus_load.hpp), key 32 bytes.
+FwConfig read_fw_config(const std::filesystem::path& file);
+
+// --- added by the deployment work (coweld busload shares the load model) ---------------------
+
+/// Drives are expected to send a heartbeat at least this many times per heartbeat_timeout
+/// (0.05 s at the default 0.2 s, as board/sim's drive does); the load check counts them so.
+inline constexpr double kHeartbeatsPerTimeout = 4.0;
+
+/// The worst-case load model of one robot's bus (common/can_bus_load.hpp): its six axes with
+/// one RPDO and one TPDO each, one SYNC, and the heartbeats when they are monitored. `bus`
+/// names it: the interface (socketcan), "udp:PORT" or "inproc:ROBOT".
+CanBusLoadConfig bus_load_config(const FwRobotConfig& robot);
+
+/// read_fw_config with every check except the bus load (coweld busload reports the loads at
+/// any period instead of refusing the file).
+FwConfig read_fw_config_without_load_check(const std::filesystem::path& file);
+
+}  // namespace coweld::fw
