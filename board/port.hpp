@@ -8,6 +8,8 @@
 // 64-bit: ~292 years, no wrap in practice). It never goes backwards and is not wall time.
 // Both calls are on the RT path: noexcept, no allocation, no locks.
 
+#include "common/se3.hpp"
+
 #include <cstdint>
 
 namespace coweld::board {
@@ -29,6 +31,35 @@ class BoardClock {
   BoardClock() = default;
   BoardClock(const BoardClock&) = default;
   BoardClock& operator=(const BoardClock&) = default;
+};
+
+/// The board port for the cell's discrete I/O: grippers, the workpiece fixture, the welding
+/// arc, the E-stop circuit and the robots' collision sensors. A real board maps these to its
+/// digital I/O; board/sim to the simulated cell. RT path: noexcept, no allocation, no locks,
+/// never blocking (an output is latched and takes effect at the board's next update).
+class BoardIo {
+ public:
+  virtual ~BoardIo() = default;
+
+  /// Close (true) or open robot's gripper.
+  virtual void set_gripper(int robot, bool closed) noexcept = 0;
+  /// Clamp (true) or free the workpiece in its fixture.
+  virtual void set_fixture_clamp(bool clamped) noexcept = 0;
+  /// Welding arc on or off (the power source's enable).
+  virtual void set_arc(bool on) noexcept = 0;
+  /// The job starts: it expects the workpiece clamped in the fixture at `t_wo` (world). A real
+  /// board checks its part-present input here; the simulated cell puts the part there.
+  /// Returns false when no workpiece is present.
+  virtual bool workpiece_at_start(const Pose& t_wo) noexcept = 0;
+  /// True while the E-stop circuit is open.
+  virtual bool estop_input() const noexcept = 0;
+  /// Bit r set: robot r's collision sensor has tripped.
+  virtual std::uint32_t collision_inputs() const noexcept = 0;
+
+ protected:
+  BoardIo() = default;
+  BoardIo(const BoardIo&) = default;
+  BoardIo& operator=(const BoardIo&) = default;
 };
 
 }  // namespace coweld::board

@@ -7,6 +7,14 @@
 
 namespace coweld {
 
+void set_default_correction_limits(CoordinationGains& g) noexcept {
+  g.outer_limits.max_offset.head<3>().setConstant(kMaxObjectOffset);
+  g.outer_limits.max_rate.head<3>().setConstant(kMaxObjectRate);
+  g.inner_limits.max_offset.head<3>().setConstant(kMaxGraspOffset);
+  g.inner_limits.max_rate.head<3>().setConstant(kMaxGraspRate);
+}
+
+
 const char* to_string(PipelineStatus s) noexcept {
   switch (s) {
     case PipelineStatus::kOk: return "ok";
@@ -43,6 +51,8 @@ bool ControlPipeline::configure(const PipelineConfig& c) noexcept {
 void ControlPipeline::reset(const std::array<Joints, kMaxCellRobots>& q) noexcept {
   state_ = CoordinationState{};
   last_cmd_ = q;
+  was_closed_ = false;
+  relax_progress_ = 0.0;
 }
 
 namespace {
@@ -51,6 +61,15 @@ Vec6 rotate_wrench(const Mat3& r, const Vec6& h) noexcept {
   Vec6 out;
   out.head<3>() = r * h.head<3>();
   out.tail<3>() = r * h.tail<3>();
+  return out;
+}
+
+/// The fraction a (0..1) of the world-frame correction `d`: a * translation, a * rotation
+/// angle about the same axis.
+Pose scaled_delta(const Pose& d, double a) noexcept {
+  Pose out = Pose::Identity();
+  out.linear() = exp_so3(a * log_so3(d.linear()));
+  out.translation() = a * d.translation();
   return out;
 }
 
@@ -109,6 +128,19 @@ void ControlPipeline::step(const PipelineSetpoint& sp, const PipelineMeasurement
     state_ = CoordinationState{};
   }
 
+  // After the chain opens, the corrections fade out over kReleaseBlendTime (smoothstep, so
+  // the robots see no velocity step); the force loops restart from zero at the next grasp.
+  double relax = 0.0;
+  if (sp.closed_chain) {
+    relax_progress_ = 0.0;
+    was_closed_ = true;
+  } else if (was_closed_) {
+    if (relax_progress_ == 0.0) state_ = CoordinationState{};
+    relax_progress_ = std::min(1.0, relax_progress_ + c.dt / kReleaseBlendTime);
+    const double u = relax_progress_;
+    relax = 1.0 - u * u * (3.0 - 2.0 * u);
+    if (relax_progress_ >= 1.0) was_closed_ = false;
+  }
   // Corrected targets.
   out.outer_offset = correction_offset(state_.outer);
   const Pose t_wm_r = apply_offset(t_wm_d, out.outer_offset);
@@ -120,17 +152,22 @@ void ControlPipeline::step(const PipelineSetpoint& sp, const PipelineMeasurement
     const Joints& plan = sp.q_plan[iu];
     Pose target_w;
     bool corrected = sp.closed_chain;
+    const Pose tcp_plan = r.base * tool_pose(model, plan);
     if (r.transfer && sp.closed_chain) {
       const auto ti = static_cast<std::size_t>(r.transfer_index);
       out.inner_offset[ti] = correction_offset(state_.inner[ti]);
       target_w = apply_offset(out.t_wo_corrected * r.grip_in_object, out.inner_offset[ti]);
     } else if (!r.transfer && sp.closed_chain) {
       // Keep the planned torch pose relative to the planned object, on the corrected object.
-      const Pose torch_plan = r.base * tool_pose(model, plan);
-      target_w = out.t_wo_corrected * (sp.t_wo.inverse() * torch_plan);
+      target_w = out.t_wo_corrected * (sp.t_wo.inverse() * tcp_plan);
+    } else if (relax > 0.0) {
+      // The chain has just opened: fade the last correction out instead of stepping back.
+      target_w = scaled_delta(release_delta_[iu], relax) * tcp_plan;
+      corrected = true;
     } else {
       corrected = false;
     }
+    if (sp.closed_chain) release_delta_[iu] = target_w * tcp_plan.inverse();
     Joints q = plan;
     if (corrected) {
       Joints sol;

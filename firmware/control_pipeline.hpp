@@ -26,6 +26,18 @@ namespace coweld {
 
 inline constexpr int kMaxCellRobots = 8;
 
+// Limits of the impedance corrections: a welding cell must never let the force loops wander
+// off with the object (SPEC leaves the values to us). Used by the firmware and `coweld sim`.
+inline constexpr double kMaxObjectOffset = 0.02;  // m
+inline constexpr double kMaxObjectRate = 0.05;    // m/s
+inline constexpr double kMaxGraspOffset = 0.01;   // m
+inline constexpr double kMaxGraspRate = 0.05;     // m/s
+/// After the release, the corrections fade out over this time (no step back to the plan).
+inline constexpr double kReleaseBlendTime = 0.5;  // s
+
+/// Sets the translational correction limits above (rotations stay unlimited).
+void set_default_correction_limits(CoordinationGains& g) noexcept;
+
 struct PipelineRobot {
   const RobotModel* model = nullptr;  // opw, limits, tool (lives as long as the pipeline)
   Pose base = Pose::Identity();       // T_w_b as the controller knows it (calibrated)
@@ -108,6 +120,11 @@ class ControlPipeline {
   int transfer_count_ = 0;
   CoordinationState state_;
   std::array<Joints, kMaxCellRobots> last_cmd_{};
+  // The correction of each robot's target at the last closed-chain cycle (world frame, left
+  // of the planned TCP), faded out after the chain opens.
+  std::array<Pose, kMaxCellRobots> release_delta_{};
+  bool was_closed_ = false;
+  double relax_progress_ = 0.0;
 };
 
 }  // namespace coweld

@@ -1,24 +1,108 @@
 // coweld-fw: the controller firmware program.
-// Today it prints the state machine (--print-state-machine). The run phase (start-up on a
-// board, the cyclic executive, comms) is not built yet and the program says so instead of
-// pretending to run.
+//
+//   coweld-fw --board sim|linux --config FILE [--host-key FILE] [--allow-non-rt]
+//   coweld-fw --check-config FILE          parse and check a configuration, print a summary
+//   coweld-fw --print-state-machine        every transition, one per line
+//
+// Start-up: read the configuration (every error names file, line and key), load the host's
+// public key (no key, no run: unsigned jobs are never accepted), build the board, the buses,
+// the job store and the RT core (firmware/fw_runtime.hpp), then on the RT thread lock memory,
+// switch to SCHED_FIFO and pin the CPU (linux board; failures are fatal unless
+// --allow-non-rt), then run: the executive on the RT thread, LCM on the comms thread.
+// SIGINT / SIGTERM: a stop command (controlled stop along the path when the robots move),
+// then the drives are off and the program exits. It always comes up in Idle with the drives
+// off and never resumes a job by itself.
+// Exit codes: 0 after a clean shutdown, 1 when the run failed, 2 for bad arguments or input.
+#include "board/linux/rt_setup.hpp"
+#include "board/sim/sim_cell_board.hpp"
+#include "common/signing.hpp"
+#include "firmware/comms_thread.hpp"
+#include "firmware/fw_config.hpp"
+#include "firmware/fw_runtime.hpp"
 #include "firmware/state_machine.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
 #include <cstdio>
+#include <iostream>
+#include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+struct RtContext {
+  coweld::board::RtSetupOptions options;
+  bool apply = false;
+  std::mutex mutex;
+  std::string report;
+  std::string error;
+  bool done = false;
+};
+
+void rt_thread_setup(void* p) {
+  auto* c = static_cast<RtContext*>(p);
+  std::string report, error;
+  if (c->apply) {
+    try {
+      report = coweld::board::format_report(coweld::board::setup_rt(c->options));
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  const std::lock_guard<std::mutex> lock(c->mutex);
+  c->report = report;
+  c->error = error;
+  c->done = true;
+}
+
+void print_summary(const coweld::fw::FwConfig& c) {
+  std::printf("%s: %s, period %.4f s, %zu robots, lcm %s, host key %s\n", c.file.string().c_str(), c.name.c_str(),
+              c.period, c.robots.size(), c.lcm_url.c_str(), c.host_public_key ? "set" : "not set");
+  for (const auto& r : c.robots) {
+    std::printf("  %-8s %-10s can %-9s %s%s\n", r.name.c_str(), r.model.name.c_str(), coweld::fw::to_string(r.can.kind),
+                r.can.interface.c_str(), r.ft ? "  F/T" : "");
+  }
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"coweld-fw: cooperative welding cell controller"};
   app.set_version_flag("--version", "coweld-fw 0.1.0");
   bool print_sm = false;
-  std::string board;
-  std::string config;
+  std::string board = "sim";
+  std::string config_file;
+  std::string check_config;
+  std::string host_key_file;
+  bool allow_non_rt = false;
+  bool no_io = false;
+  double sim_speed = 1.0;
+  double run_for = 0.0;
+  std::string lcm_url;
+  std::string state_dir;
   app.add_flag("--print-state-machine", print_sm, "Print every transition of the state machine, one per line");
+  app.add_option("--check-config", check_config, "Check a configuration file and print a summary");
   app.add_option("--board", board, "sim | linux")->check(CLI::IsMember({"sim", "linux"}));
-  app.add_option("--config", config, "Controller configuration file");
+  app.add_option("--config", config_file, "Controller configuration file (coweld-fw/1)");
+  app.add_option("--host-key", host_key_file, "The host's Ed25519 public key file (overrides the configuration's)");
+  app.add_option("--state-dir", state_dir,
+                 "Keep the last accepted host sequence number here across restarts (e.g. /var/lib/coweld)");
+  app.add_option("--lcm-url", lcm_url, "LCM URL (overrides the configuration's lcm_url)");
+  app.add_flag("--allow-non-rt", allow_non_rt, "Run even when memory locking, SCHED_FIFO or pinning fail");
+  app.add_flag("--no-io", no_io, "linux board: run without discrete I/O (bring-up and latency checks only)");
+  app.add_option("--sim-speed", sim_speed, "sim board: max simulated/wall time ratio (0 = as fast as possible)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--run-for", run_for, "Exit after this many seconds (0 = until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -32,8 +116,89 @@ int main(int argc, char** argv) {
     std::fputs(buf.data(), stdout);
     return 0;
   }
-  std::fprintf(stderr, "coweld-fw: the run phase (--board %s --config ...) is not implemented yet; "
-                       "use --print-state-machine, or coweld sim for a closed-loop run\n",
-               board.empty() ? "?" : board.c_str());
-  return 1;
+  using namespace coweld;
+  using namespace coweld::fw;
+  FwConfig config;
+  try {
+    config = read_fw_config(check_config.empty() ? config_file : check_config);
+    if (!host_key_file.empty()) config.host_public_key = read_public_key_file(host_key_file);
+    if (!lcm_url.empty()) config.lcm_url = lcm_url;
+  } catch (const std::exception& e) {
+    std::cerr << "coweld-fw: " << e.what() << "\n";
+    return 2;
+  }
+  if (!check_config.empty()) {
+    print_summary(config);
+    return 0;
+  }
+  if (config_file.empty()) {
+    std::cerr << "coweld-fw: --config FILE is required (or --print-state-machine, --check-config FILE)\n";
+    return 2;
+  }
+  if (!config.host_public_key) {
+    std::cerr << "coweld-fw: " << config.file.string()
+              << ": no host public key (host_public_key, host_public_key_file or --host-key): "
+                 "without it no job could ever be accepted\n";
+    return 2;
+  }
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    RuntimeOptions ro;
+    ro.board = board == "linux" ? BoardKind::linux : BoardKind::sim;
+    ro.sim_speed = sim_speed;
+    ro.linux_io_absent_ok = no_io;
+    FwRuntime rt(config, ro);
+    CommsOptions co;
+    co.lcm_url = config.lcm_url;
+    co.host_key = *config.host_public_key;
+    co.telemetry_decimation = config.telemetry_decimation;
+    if (!state_dir.empty()) co.replay_file = std::filesystem::path(state_dir) / "host-sequence";
+    CommsThread comms(co, rt.controller(), rt.store());
+
+    RtContext ctx;
+    ctx.apply = ro.board == BoardKind::linux;
+    ctx.options.lock_memory = config.rt.lock_memory;
+    ctx.options.priority = config.rt.priority;
+    ctx.options.cpu = config.rt.cpu;
+    ctx.options.allow_non_rt = allow_non_rt;
+    rt.start(&rt_thread_setup, &ctx);
+    for (;;) {  // the RT set-up runs first on the RT thread
+      {
+        const std::lock_guard<std::mutex> lock(ctx.mutex);
+        if (ctx.done) break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    if (!ctx.error.empty()) {
+      rt.stop();
+      std::cerr << "coweld-fw: real-time set-up failed (use --allow-non-rt to run anyway): " << ctx.error << "\n";
+      return 1;
+    }
+    if (!ctx.report.empty()) std::cout << ctx.report << std::flush;
+    comms.start();
+    std::printf("coweld-fw: %s board, %s, period %.1f ms, lcm %s: running\n", board.c_str(), config.name.c_str(),
+                config.period * 1e3, config.lcm_url.c_str());
+    std::fflush(stdout);
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!g_stop.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (run_for > 0.0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= run_for) break;
+    }
+    // Shutdown: stop along the path if moving, wait for standstill (10 s at most).
+    rt.controller().post(Command{CommandKind::stop, 0, 0});
+    const auto t1 = std::chrono::steady_clock::now();
+    while (is_moving(rt.controller().published_state()) &&
+           std::chrono::steady_clock::now() - t1 < std::chrono::seconds(10)) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    comms.stop();
+    rt.stop();
+    std::printf("coweld-fw: stopped in %s after %llu cycles\n", to_string(rt.controller().published_state()),
+                static_cast<unsigned long long>(rt.controller().published_cycles()));
+  } catch (const std::exception& e) {
+    std::cerr << "coweld-fw: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
 }

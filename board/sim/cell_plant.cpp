@@ -48,6 +48,18 @@ void CellPlant::command(int robot, const Joints& q_target) noexcept {
   r.cmd_time = t_;
 }
 
+bool CellPlant::place_object(const Pose& t_wo) noexcept {
+  if (!fixture_) return false;
+  for (const Robot& r : robots_) {
+    if (r.attached) return false;
+  }
+  rot_ = t_wo.linear();
+  com_ = t_wo * config_.object_com;
+  vel_.setZero();
+  omega_.setZero();
+  return true;
+}
+
 Pose CellPlant::object_pose() const noexcept {
   Pose t = Pose::Identity();
   t.linear() = rot_;
@@ -150,7 +162,7 @@ void CellPlant::substep(double h) noexcept {
   compute_grasp_wrenches();
   // Object.
   if (!fixture_) {
-    Vec3 f = config_.object_mass * config_.gravity + config_.disturbance.at(t_);
+    Vec3 f = config_.object_mass * config_.gravity + config_.disturbance.at(t_ - disturbance_origin_);
     Vec3 n = Vec3::Zero();
     const Pose obj = object_pose();
     for (const auto& r : robots_) {

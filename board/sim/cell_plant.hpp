@@ -94,6 +94,12 @@ class CellPlant {
   void set_fixture(bool on) noexcept;
   bool fixture() const noexcept { return fixture_; }
 
+  /// Put the workpiece into the fixture at `t_wo` (the operator loading the part). Only while
+  /// the fixture holds it and no gripper is closed; returns false otherwise.
+  bool place_object(const Pose& t_wo) noexcept;
+  /// The disturbance's time axis starts now (DisturbanceForce times are relative to it; the
+  /// simulated board starts it with the job, so that they mean the same as in `coweld sim`).
+  void start_disturbance_clock() noexcept { disturbance_origin_ = t_; }
   /// Integrates `duration` seconds (a whole number of substeps, rounded).
   void advance(double duration) noexcept;
 
@@ -113,7 +119,7 @@ class CellPlant {
   Vec6 grasp_wrench_world(int robot) const noexcept { return robots_[static_cast<std::size_t>(robot)].wrench; }
   /// The grip point on the object, world.
   Pose grip_pose_world(int robot) const noexcept;
-  Vec3 disturbance_now() const noexcept { return config_.disturbance.at(t_); }
+  Vec3 disturbance_now() const noexcept { return config_.disturbance.at(t_ - disturbance_origin_); }
 
  private:
   struct Robot {
@@ -140,6 +146,7 @@ class CellPlant {
   std::vector<Robot> robots_;
   double t_ = 0.0;
   double next_ft_ = 0.0;
+  double disturbance_origin_ = 0.0;
   bool fixture_ = true;
   // Object state: centre of mass position and velocity (world), orientation of o, angular
   // velocity (world).

@@ -3,6 +3,8 @@
 
 #include <cstdlib>
 #include <fstream>
+
+#include "host/report/gnuplot.hpp"
 #include <iomanip>
 #include <limits>
 #include <stdexcept>
@@ -104,10 +106,7 @@ std::vector<fs::path> write_sim_report(const SimResult& r, const fs::path& dir) 
      << " : 1/0) with lines title '|e|', '' every ::1 using 1:($3 > 0 ? 1000*$" << torch << " : 1/0) with lines title 'x', '' every ::1 using 1:($3 > 0 ? 1000*$"
      << torch + 1 << " : 1/0) with lines title 'y', '' every ::1 using 1:($3 > 0 ? 1000*$" << torch + 2 << " : 1/0) with lines title 'z'\n";
   gp.close();
-  const std::string cmd = "gnuplot '" + (dir / "plots.gp").string() + "' 2>'" + (dir / "gnuplot.log").string() + "'";
-  if (std::system(cmd.c_str()) != 0) {
-    throw std::runtime_error("gnuplot failed (is gnuplot-nox installed? see " + (dir / "gnuplot.log").string() + ")");
-  }
+  report::run_gnuplot(dir / "plots.gp", dir / "gnuplot.log");
   files.push_back(dir / "plots.gp");
   return files;
 }

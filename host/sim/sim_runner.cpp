@@ -1,11 +1,13 @@
 #include "host/sim/sim_runner.hpp"
 
 #include "board/sim/cell_plant.hpp"
+#include "board/sim/sim_cell_board.hpp"
 #include "common/grip_matrix.hpp"
 #include "common/internal_force_profile.hpp"
 #include "common/opw_kinematics.hpp"
 #include "firmware/control_pipeline.hpp"
 #include "host/plan/seam.hpp"
+#include "host/report/rms_max.hpp"
 
 #include <algorithm>
 
@@ -34,12 +36,6 @@ const char* to_string(Controller c) noexcept {
 
 namespace {
 
-// Limits of the impedance corrections: a welding cell must never let the force loops wander
-// off with the object (SPEC leaves the values to us).
-constexpr double kMaxObjectOffset = 0.02;  // m
-constexpr double kMaxObjectRate = 0.05;    // m/s
-constexpr double kMaxGraspOffset = 0.01;   // m
-constexpr double kMaxGraspRate = 0.05;     // m/s
 constexpr double kTareTime = 0.2;          // s of unloaded readings averaged before the grasp
 
 Controller from_job(JobControllerMode m) {
@@ -76,16 +72,7 @@ Vec6 rotate(const Mat3& r, const Vec6& h) {
   return o;
 }
 
-struct Accumulator {
-  double sum2 = 0.0, max = 0.0;
-  long n = 0;
-  void add(double v) {
-    sum2 += v * v;
-    max = std::max(max, v);
-    ++n;
-  }
-  double rms() const { return n > 0 ? std::sqrt(sum2 / static_cast<double>(n)) : 0.0; }
-};
+using Accumulator = report::RmsMax;
 
 }  // namespace
 
@@ -116,10 +103,7 @@ PipelineConfig pipeline_config(const CellModel& cell, const Job& job, Controller
   const ImpedanceGains inner{job.control.m_i, job.control.b_i, job.control.sigma, job.control.lambda};
   cfg.gains.outer = gains_for_mode(outer, to_mode(controller));
   cfg.gains.inner = gains_for_mode(inner, to_mode(controller));
-  cfg.gains.outer_limits.max_offset.head<3>().setConstant(kMaxObjectOffset);
-  cfg.gains.outer_limits.max_rate.head<3>().setConstant(kMaxObjectRate);
-  cfg.gains.inner_limits.max_offset.head<3>().setConstant(kMaxGraspOffset);
-  cfg.gains.inner_limits.max_rate.head<3>().setConstant(kMaxGraspRate);
+  set_default_correction_limits(cfg.gains);
   for (std::size_t k = 0; k + 1 < transfer.size(); ++k) cfg.internal_object[k] = job.robots[transfer[k]].desired_internal;
   cfg.dt = job.header.period;
   return cfg;
@@ -168,19 +152,8 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
     setups.push_back(std::move(s));
   }
   const std::size_t nt = transfer.size();
-  PlantConfig pc;
-  pc.substep = opt.substep;
-  pc.command_period = dt;
-  pc.servo = {cell.sim.servo_bandwidth, cell.sim.servo_damping};
-  pc.grasp = cell.sim.grasp;
-  pc.ft = cell.sim.ft;
-  pc.encoder_resolution = cell.sim.encoder_resolution;
-  const Disturbance& d = cell.sim.disturbance;
-  pc.disturbance.step = d.step_force;
-  pc.disturbance.step_on = d.step_time;
-  pc.disturbance.wave_amplitude = d.wave_amplitude;
-  pc.disturbance.wave_frequency = d.wave_frequency;
-  pc.disturbance.wave_start = d.wave_start;
+  PlantConfig pc = plant_config_from_cell(cell, dt, opt.substep);
+  pc.encoder_resolution = cell.sim.encoder_resolution;  // no drives here: the plant quantises
   pc.object_mass = job.object.mass;
   pc.object_com = job.object.com;
   pc.object_inertia = job.object.inertia;

@@ -59,6 +59,9 @@ class AllocCounter {
   AllocCounter& operator=(const AllocCounter&) = delete;
 
   void disarm() noexcept { alloc_detail::armed = false; }
+  /// Stop counting for work outside the measured path (the count is kept) / count again.
+  void pause() noexcept { alloc_detail::armed = false; }
+  void resume() noexcept { alloc_detail::armed = true; }
   long count() const noexcept { return alloc_detail::count; }
   /// True when Eigen's malloc-based allocations are visible too (not under sanitizers).
   static constexpr bool counts_malloc() noexcept { return COWELD_ALLOC_COUNTS_MALLOC != 0; }

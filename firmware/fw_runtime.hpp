@@ -1,0 +1,93 @@
+#pragma once
+// The controller program put together (the composition root of coweld-fw, also used
+// in-process by `coweld demo` and the tests): from a configuration and a board choice it
+// makes the buses, the board, the job store, the RT core (CellController) and the executive,
+// and runs the executive on its own thread.
+//
+// Boards:
+//  - sim: the simulated cell (board/sim/sim_cell_board.hpp) built from the configuration's
+//    sim.cell, one in-process CAN bus per robot, simulated F/T sensors on 127.0.0.1 (a
+//    configured port 0 means "the simulated sensor"). Runs on virtual time, as fast as it can
+//    or paced (sim_speed).
+//  - linux: the Linux clock (CLOCK_MONOTONIC, absolute sleeps), SocketCAN or cannelloni UDP
+//    buses, F/T sensors at their addresses. Its discrete I/O (grippers, fixture, arc, E-stop
+//    chain) needs a cell-specific driver that does not exist yet, so the linux board refuses
+//    to build unless `linux_io_absent_ok` is set (bring-up and latency runs only: the job
+//    cannot start without a workpiece signal).
+// Start-up work only here (may throw std::runtime_error naming what failed).
+
+#include "board/port.hpp"
+#include "common/cell_model.hpp"
+#include "firmware/cell_controller.hpp"
+#include "firmware/executive.hpp"
+#include "firmware/fw_config.hpp"
+#include "firmware/job_store.hpp"
+
+#include <atomic>
+#include <memory>
+#include <thread>
+#include <vector>
+
+namespace coweld::sim {
+class SimCellBoard;
+}
+
+namespace coweld::fw {
+
+enum class BoardKind : std::uint8_t { sim, linux };
+
+struct RuntimeOptions {
+  BoardKind board = BoardKind::sim;
+  double sim_speed = 0.0;          // sim: max virtual/wall time ratio, 0 = as fast as possible
+  double sim_substep = 1e-4;       // sim: plant integration step, s
+  bool linux_io_absent_ok = false; // linux: run without discrete I/O (see above)
+};
+
+/// The controller's configuration for the RT core, from the file's (robots, safety, timing).
+ControllerConfig controller_config(const FwConfig& config);
+
+class FwRuntime {
+ public:
+  FwRuntime(const FwConfig& config, const RuntimeOptions& options);
+  ~FwRuntime();
+  FwRuntime(const FwRuntime&) = delete;
+  FwRuntime& operator=(const FwRuntime&) = delete;
+
+  /// Starts the controller (bus bring-up, sensors) and the RT thread running the executive
+  /// until stop(). `on_rt_thread` (optional) runs first on the RT thread (RT scheduling).
+  void start(void (*on_rt_thread)(void*) = nullptr, void* context = nullptr);
+  /// Or, without a thread (tests): start the controller, then run n cycles on this thread.
+  void start_inline();
+  RunResult run_cycles(std::uint64_t n) noexcept { return executive_->run_cycles(n); }
+  /// Asks the RT thread to stop and joins it (idempotent).
+  void stop();
+
+  const FwConfig& config() const noexcept { return config_; }
+  CellController& controller() noexcept { return *controller_; }
+  JobStore& store() noexcept { return *store_; }
+  Executive& executive() noexcept { return *executive_; }
+  board::BoardClock& clock() noexcept { return *clock_; }
+  /// The simulated cell (sim board only, else nullptr).
+  sim::SimCellBoard* sim_board() noexcept { return sim_board_; }
+  const CellModel* sim_cell() const noexcept { return sim_cell_.get(); }
+
+ private:
+  FwConfig config_;
+  RuntimeOptions options_;
+  std::vector<std::unique_ptr<CanBus>> master_buses_;   // linux: owned buses
+  std::vector<std::shared_ptr<void>> keep_;             // in-process bus pairs etc.
+  std::unique_ptr<CellModel> sim_cell_;
+  std::unique_ptr<board::BoardClock> owned_clock_;
+  std::unique_ptr<board::BoardIo> owned_io_;
+  std::shared_ptr<sim::SimCellBoard> sim_board_holder_;
+  sim::SimCellBoard* sim_board_ = nullptr;
+  board::BoardClock* clock_ = nullptr;
+  board::BoardIo* io_ = nullptr;
+  std::unique_ptr<JobStore> store_;
+  std::unique_ptr<CellController> controller_;
+  std::unique_ptr<Executive> executive_;
+  std::thread rt_;
+  bool started_ = false;
+};
+
+}  // namespace coweld::fw

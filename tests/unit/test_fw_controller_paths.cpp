@@ -1,0 +1,275 @@
+// The controller's RT core on the simulated board: the real-time rule (a whole job through
+// the executive, the controller, the CANopen masters and F/T drivers allocates nothing), and
+// every path an operator or a fault takes through a running job: pause/resume, stop along the
+// path, E-stop command and input, a drive's EMCY, a silent F/T sensor, a load while welding,
+// a start away from the job's start.
+#include "alloc_counter.hpp"
+#include "board/sim/sim_cell_board.hpp"
+#include "common/cell_file.hpp"
+#include "common/data_paths.hpp"
+#include "common/job_format.hpp"
+#include "firmware/fw_config.hpp"
+#include "firmware/fw_runtime.hpp"
+#include "host/plan/planner.hpp"
+#include "paper_job.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+using namespace coweld;
+using namespace coweld::fw;
+
+namespace {
+
+using test::paper_job_bytes;
+
+std::string describe(FwRuntime& rt) {
+  char buf[256];
+  format_fault(rt.controller().machine().latched_cause(), buf, sizeof buf);
+  return std::string(to_string(rt.controller().state())) + " (" + buf + ")";
+}
+
+bool stage(FwRuntime& rt, const std::vector<std::uint8_t>& bytes, std::uint8_t& slot, std::string& why) {
+  slot = rt.store().staging_slot();
+  if (slot == kNoSlot) {
+    why = "no staging slot";
+    return false;
+  }
+  auto buf = rt.store().buffer(slot);
+  std::memcpy(buf.data(), bytes.data(), bytes.size());
+  JobView view;
+  const JobResult res = view.open(buf.first(bytes.size()));
+  if (!res.ok()) {
+    why = res.what();
+    return false;
+  }
+  char text[256] = {};
+  const bool ok = rt.controller().admit(slot, view, text, sizeof text);
+  why = text;
+  return ok;
+}
+
+/// A runtime with the paper job loaded and started, run until `until`.
+class Running : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    rt_ = std::make_unique<FwRuntime>(read_fw_config(data_dir() / "controllers" / "paper-sim.yaml"), RuntimeOptions{});
+    rt_->start_inline();
+    cycles_until(State::idle, 400);
+    std::uint8_t slot = 0;
+    std::string why;
+    ASSERT_TRUE(stage(*rt_, paper_job_bytes(), slot, why)) << why;
+    ASSERT_TRUE(c().post(Command{CommandKind::load, 1, slot}));
+    rt_->run_cycles(1);
+    ASSERT_EQ(c().state(), State::job_loaded) << describe(*rt_);
+    ASSERT_TRUE(c().post(Command{CommandKind::start, 2, 0}));
+  }
+
+  CellController& c() { return rt_->controller(); }
+  sim::SimCellBoard& board() { return *rt_->sim_board(); }
+
+  /// Runs until the state is s; returns false after `limit` cycles.
+  bool cycles_until(State s, std::uint64_t limit) {
+    for (std::uint64_t k = 0; k < limit; ++k) {
+      if (c().state() == s) return true;
+      rt_->run_cycles(1);
+      drain();
+    }
+    return c().state() == s;
+  }
+  void run(std::uint64_t n) {
+    for (std::uint64_t k = 0; k < n; ++k) {
+      rt_->run_cycles(1);
+      drain();
+    }
+  }
+  void drain() {
+    TelemetrySample t;
+    while (c().pop_telemetry(t)) last_ = t;
+  }
+  /// The latest status (read_status only reports what is new since the last read).
+  ControllerStatus status() {
+    c().read_status(status_);
+    return status_;
+  }
+
+  std::unique_ptr<FwRuntime> rt_;
+  TelemetrySample last_;
+  ControllerStatus status_;
+};
+
+}  // namespace
+
+TEST_F(Running, WholeJobThroughTheExecutiveAllocatesNothing_alloc) {
+  // Warm-up: the first cycles of each phase are where lazy allocations would hide; they are
+  // counted too (the counter is armed for the whole job after the start command).
+  long allocations = 0;
+  std::uint64_t cycles = 0;
+  {
+    test::AllocCounter counter;
+    while (c().state() != State::done && c().state() != State::fault && cycles < 40000) {
+      rt_->run_cycles(1);
+      ++cycles;
+      if (c().telemetry_dropped() > 0) break;  // the ring must not fill: drained below
+      if ((cycles & 1023) == 0) {
+        counter.pause();
+        drain();
+        counter.resume();
+      }
+    }
+    allocations = counter.count();
+  }
+  ASSERT_EQ(c().state(), State::done) << describe(*rt_);
+  EXPECT_GT(cycles, 10000u);
+  EXPECT_EQ(allocations, 0) << "over " << cycles << " cycles";
+}
+
+TEST_F(Running, PauseHoldsAlongThePathAndResumeContinues) {
+  ASSERT_TRUE(cycles_until(State::weld, 3000)) << describe(*rt_);
+  run(200);
+  ASSERT_TRUE(board().arc());
+  ASSERT_TRUE(c().post(Command{CommandKind::pause, 3, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::paused);
+  // The rate ramps down over the stop time (0.5 s = 100 cycles), never a step.
+  double prev = c().path().rate;
+  for (int k = 0; k < 120; ++k) {
+    run(1);
+    EXPECT_LE(c().path().rate, prev + 1e-12);
+    EXPECT_GE(c().path().rate, prev - 0.0101);
+    prev = c().path().rate;
+  }
+  EXPECT_EQ(c().path().rate, 0.0);
+  EXPECT_FALSE(board().arc());
+  const double s_hold = c().path().s;
+  run(200);
+  EXPECT_EQ(c().path().s, s_hold);
+  EXPECT_TRUE(last_.closed_chain);  // force control stays on while paused
+  ASSERT_TRUE(c().post(Command{CommandKind::resume, 4, 0}));
+  run(150);
+  EXPECT_EQ(c().state(), State::weld);
+  EXPECT_TRUE(board().arc());
+  EXPECT_GT(c().path().s, s_hold);
+  EXPECT_TRUE(cycles_until(State::done, 20000)) << describe(*rt_);
+}
+
+TEST_F(Running, StopDeceleratesAlongThePathThenDrivesOff) {
+  ASSERT_TRUE(cycles_until(State::approach, 1000)) << describe(*rt_);
+  run(150);
+  ASSERT_TRUE(c().post(Command{CommandKind::stop, 3, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::stopping);
+  EXPECT_TRUE(cycles_until(State::job_loaded, 200)) << describe(*rt_);
+  EXPECT_EQ(c().path().rate, 0.0);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(c().master(r).request(), DriveRequest::kDisabled);
+  // The robots are no longer at the job's start: a new start is refused, not executed.
+  ASSERT_TRUE(c().post(Command{CommandKind::start, 4, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::job_loaded);
+  EXPECT_EQ(status().last_result, CommandResult::rejected);
+  EXPECT_EQ(status().last_command_id, 4u);
+}
+
+TEST_F(Running, EstopCommandQuickStopsAndResetReturnsToJobLoaded) {
+  ASSERT_TRUE(cycles_until(State::weld, 3000)) << describe(*rt_);
+  ASSERT_TRUE(c().post(Command{CommandKind::estop, 3, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::estop);
+  EXPECT_EQ(c().machine().latched_cause().kind, FaultKind::estop_command);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(c().master(r).request(), DriveRequest::kQuickStop);
+  EXPECT_FALSE(board().arc());
+  ASSERT_TRUE(c().post(Command{CommandKind::reset, 4, 0}));
+  run(2);
+  EXPECT_EQ(c().state(), State::job_loaded) << describe(*rt_);
+}
+
+TEST_F(Running, EstopInputLatchesUntilReleasedAndReset) {
+  ASSERT_TRUE(cycles_until(State::approach, 1000)) << describe(*rt_);
+  board().set_estop_input(true);
+  run(1);
+  EXPECT_EQ(c().state(), State::estop);
+  EXPECT_EQ(c().machine().latched_cause().kind, FaultKind::estop_input);
+  ASSERT_TRUE(c().post(Command{CommandKind::reset, 3, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::estop);  // still open: reset refused
+  EXPECT_EQ(status().last_result, CommandResult::rejected);
+  board().set_estop_input(false);
+  run(1);
+  ASSERT_TRUE(c().post(Command{CommandKind::reset, 4, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::job_loaded) << describe(*rt_);
+}
+
+TEST_F(Running, DriveEmergencyDuringWeldFaultsNamingRobotAndAxis) {
+  ASSERT_TRUE(cycles_until(State::weld, 3000)) << describe(*rt_);
+  run(100);
+  board().drives(1).drive(2).inject_emcy(0x8611, 0x01, true);  // robot2 J3: following error
+  ASSERT_TRUE(cycles_until(State::fault, 20)) << describe(*rt_);
+  const FaultCause f = c().machine().latched_cause();
+  EXPECT_EQ(f.kind, FaultKind::drive_fault);
+  EXPECT_EQ(f.robot, 1);
+  EXPECT_EQ(f.axis, 2);
+  char text[200];
+  format_fault(f, text, sizeof text);
+  EXPECT_NE(std::string(text).find("robot2"), std::string::npos) << text;
+  EXPECT_FALSE(board().arc());
+  // The others stop along the path, then every drive is switched off.
+  run(200);
+  EXPECT_EQ(c().path().rate, 0.0);
+  for (int r = 0; r < 3; ++r) EXPECT_NE(c().master(r).request(), DriveRequest::kEnabled) << "robot " << r + 1;
+}
+
+TEST_F(Running, SilentForceSensorIsAFaultWithinItsTimeout) {
+  ASSERT_TRUE(cycles_until(State::weld, 3000)) << describe(*rt_);
+  run(50);
+  board().ft_server(0)->halt();
+  std::uint64_t n = 0;
+  while (c().state() == State::weld && n < 50) {
+    run(1);
+    ++n;
+  }
+  EXPECT_EQ(c().state(), State::fault);
+  EXPECT_LE(n, 5u);  // ft_timeout_cycles = 3: the fourth silent cycle trips
+  EXPECT_EQ(c().machine().latched_cause().kind, FaultKind::ft_timeout);
+  EXPECT_EQ(c().machine().latched_cause().sensor, 0);
+}
+
+TEST_F(Running, LoadWhileWeldingIsBusyAndTheRunningJobIsUntouched) {
+  ASSERT_TRUE(cycles_until(State::weld, 3000)) << describe(*rt_);
+  const std::uint8_t active = rt_->store().active_slot();
+  const std::uint64_t gen = rt_->store().generation();
+  std::uint8_t slot = 0;
+  std::string why;
+  ASSERT_TRUE(stage(*rt_, paper_job_bytes(), slot, why)) << why;
+  EXPECT_NE(slot, active);
+  ASSERT_TRUE(c().post(Command{CommandKind::load, 9, slot}));
+  run(1);
+  EXPECT_EQ(c().state(), State::weld);
+  EXPECT_EQ(status().last_result, CommandResult::busy);
+  EXPECT_EQ(rt_->store().active_slot(), active);
+  EXPECT_EQ(rt_->store().generation(), gen);
+  EXPECT_FALSE(rt_->store().load_pending());  // the staging slot is free again
+  EXPECT_TRUE(cycles_until(State::done, 20000)) << describe(*rt_);
+}
+
+TEST(FwAdmission, RefusesAJobForAnotherCell) {
+  FwRuntime rt(read_fw_config(data_dir() / "controllers" / "paper-sim.yaml"), RuntimeOptions{});
+  JobView view;
+  ASSERT_TRUE(view.open(paper_job_bytes()).ok());
+  Job job = to_job(view);
+  job.robots[1].name = "robot9";
+  const std::vector<std::uint8_t> other = encode_job(job);
+  std::uint8_t slot = 0;
+  std::string why;
+  EXPECT_FALSE(stage(rt, other, slot, why));
+  EXPECT_NE(why.find("robot9"), std::string::npos) << why;
+  EXPECT_FALSE(rt.store().load_pending());
+  job = to_job(view);
+  job.header.period = 0.004;
+  for (std::size_t k = 0; k < job.samples.size(); ++k) job.samples[k].t = 0.004 * static_cast<double>(k);
+  EXPECT_FALSE(stage(rt, encode_job(job), slot, why));
+  EXPECT_NE(why.find("period"), std::string::npos) << why;
+}
