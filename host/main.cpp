@@ -1,8 +1,11 @@
 // coweld: the host command-line tool. Each command group lives in host/cli/<group>_commands.cpp
 // and registers itself here. Errors: a message on stderr, exit 2 for bad arguments or input,
 // 1 for a failure of the work itself (an infeasible plan, a failed check).
+#include "host/cli/busload_commands.hpp"
 #include "host/cli/cli_util.hpp"
 #include "host/cli/kin_commands.hpp"
+#include "host/cli/link_commands.hpp"
+#include "host/cli/map_commands.hpp"
 #include "host/cli/plan_commands.hpp"
 #include "host/cli/sim_commands.hpp"
 
@@ -14,7 +17,10 @@ int main(int argc, char** argv) {
   CLI::App app{"coweld: plan, check, upload and monitor cooperative multi-robot welding jobs"};
   app.set_version_flag("--version", "coweld 0.1.0");
   app.require_subcommand(1);
+  coweld::cli::add_busload_commands(app);
   coweld::cli::add_kin_commands(app);
+  coweld::cli::add_link_commands(app);
+  coweld::cli::add_map_commands(app);
   coweld::cli::add_plan_commands(app);
   coweld::cli::add_sim_commands(app);
   try {

@@ -1,0 +1,398 @@
+#include "host/cli/link_commands.hpp"
+
+#include "common/job_format.hpp"
+#include "common/link_protocol.hpp"
+#include "common/signing.hpp"
+#include "firmware/state_machine.hpp"
+#include "host/cli/cli_util.hpp"
+#include "host/demo/demo_runner.hpp"
+#include "host/link/command_sender.hpp"
+#include "host/link/job_uploader.hpp"
+#include "host/link/log_recorder.hpp"
+#include "host/link/run_report.hpp"
+#include "host/link/sequence_file.hpp"
+
+#include <coweld_lcm/status_t.hpp>
+#include <coweld_lcm/telemetry_t.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+
+namespace coweld::cli {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+// LCM's own default: on a real network the controller and host share it. On a shared machine
+// use it only inside a private network namespace.
+constexpr const char* kDefaultUrl = "udpm://239.255.76.67:7667?ttl=0";
+
+std::unique_ptr<lcm::LCM> open_lcm(const std::string& url) {
+  auto l = std::make_unique<lcm::LCM>(url);
+  if (!l->good()) throw std::runtime_error("LCM: cannot open '" + url + "'");
+  return l;
+}
+
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct StatusWatch {
+  std::optional<coweld_lcm::status_t> last;
+  void on(const lcm::ReceiveBuffer*, const std::string&, const coweld_lcm::status_t* s) { last = *s; }
+};
+
+std::optional<coweld_lcm::status_t> wait_status(lcm::LCM& l, double seconds) {
+  StatusWatch w;
+  lcm::Subscription* sub = l.subscribe(link::kStatusChannel, &StatusWatch::on, &w);
+  const auto t0 = Clock::now();
+  while (!w.last && since(t0) < seconds) l.handleTimeout(20);
+  l.unsubscribe(sub);
+  return w.last;
+}
+
+nlohmann::json status_json(const coweld_lcm::status_t& s) {
+  return {{"state", s.state_name},
+          {"fault", s.fault_kind != 0 ? s.fault_text : ""},
+          {"cycle", s.cycle},
+          {"job_time_s", s.job_time},
+          {"job_duration_s", s.job_duration},
+          {"active_slot", s.active_slot},
+          {"last_command_id", s.last_command_id},
+          {"last_result", s.last_result},
+          {"overruns", s.overruns},
+          {"latency_p50_us", s.latency_p50_ns * 1e-3},
+          {"latency_p99_us", s.latency_p99_ns * 1e-3},
+          {"latency_max_us", s.latency_max_ns * 1e-3},
+          {"telemetry_dropped", s.telemetry_dropped},
+          {"link_unsigned", s.link_unsigned},
+          {"link_forged", s.link_forged},
+          {"link_replayed", s.link_replayed},
+          {"link_truncated", s.link_truncated}};
+}
+
+void print_status(const coweld_lcm::status_t& s) {
+  std::cout << "state " << s.state_name;
+  if (s.fault_kind != 0) std::cout << " (" << s.fault_text << ")";
+  std::cout << ", job " << fixed(s.job_time, 2) << " / " << fixed(s.job_duration, 2) << " s, cycle " << s.cycle
+            << ", latency p99 " << fixed(s.latency_p99_ns * 1e-3, 1) << " us, overruns " << s.overruns
+            << ", telemetry dropped " << s.telemetry_dropped << ", link rejected "
+            << s.link_unsigned + s.link_forged + s.link_replayed + s.link_truncated << "\n";
+}
+
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void on_interrupt(int) { g_interrupted = 1; }
+
+// ---- key gen ----
+struct KeyOpts {
+  std::string out = "host";
+  bool force = false;
+};
+
+void key_gen(const KeyOpts& o) {
+  const fs::path pub = o.out + ".pub", sec = o.out + ".key";
+  if (!o.force && (fs::exists(pub) || fs::exists(sec))) {
+    throw UsageError(pub.string() + " or " + sec.string() + " exists (use --force to replace the key pair)");
+  }
+  init_sodium();
+  const KeyPair k = generate_key_pair();
+  write_secret_key_file(sec, k.secret_key);
+  write_public_key_file(pub, k.public_key);
+  std::cout << "wrote " << sec.string() << " (secret, mode 0600: keep it on the host) and " << pub.string()
+            << " (install it on the controller: host_public_key_file)\n";
+}
+
+// ---- upload ----
+struct UploadOpts {
+  std::string job;
+  std::string key;
+  std::string url = kDefaultUrl;
+  std::size_t chunk_size = 64u * 1024u;
+  double timeout = 2.0;
+  std::uint64_t resume_id = 0;
+  bool json = false;
+};
+
+int upload(const UploadOpts& o) {
+  const std::vector<std::uint8_t> bytes = [&] {
+    std::ifstream f(o.job, std::ios::binary);
+    if (!f) throw UsageError(o.job + ": cannot open the job file");
+    return std::vector<std::uint8_t>(std::istreambuf_iterator<char>(f), {});
+  }();
+  JobView view;
+  const JobResult check = view.open(bytes);
+  if (!check.ok()) throw UsageError(o.job + ": not a valid job: " + check.what());
+  const SecretKey sk = read_secret_key_file(o.key);
+  link::SequenceFile seq(link::SequenceFile::beside(o.key));
+  auto l = open_lcm(o.url);
+  link::UploadOptions uo;
+  uo.chunk_size = o.chunk_size;
+  uo.ack_timeout = std::chrono::milliseconds(static_cast<long>(o.timeout * 1000.0));
+  if (o.resume_id != 0) {
+    uo.upload_id = o.resume_id;
+    uo.resume = true;
+  }
+  uo.progress = [&](const link::UploadProgress&) {};
+  link::JobUploader up(*l, sk, uo);
+  const link::UploadResult r = up.upload(bytes, seq.next());
+  if (o.json) {
+    std::cout << nlohmann::json{{"accepted", r.accepted()},  {"reason", r.reason},         {"upload_id", r.upload_id},
+                                {"bytes", r.bytes},          {"chunks", r.chunk_count},     {"resends", r.resends},
+                                {"rounds", r.rounds},        {"seconds", r.seconds},        {"sequence", r.sequence}}
+                     .dump()
+              << "\n";
+  } else if (r.accepted()) {
+    std::cout << "accepted: " << r.bytes << " bytes in " << r.chunk_count << " chunks (" << r.resends << " resent), "
+              << fixed(r.seconds, 3) << " s; the controller loads it (state JobLoaded) unless it is busy\n";
+  } else {
+    std::cout << (r.outcome == link::UploadOutcome::rejected ? "rejected: " : "no answer: ") << r.reason
+              << " (resume with --resume " << r.upload_id << ")\n";
+  }
+  return r.accepted() ? 0 : 1;
+}
+
+// ---- commands ----
+struct CommandOpts {
+  std::string key;
+  std::string url = kDefaultUrl;
+  bool wait = false;
+};
+
+int command(fw::CommandKind kind, const CommandOpts& o) {
+  std::optional<SecretKey> sk;
+  std::uint64_t sequence = 0;
+  if (!o.key.empty()) {
+    sk = read_secret_key_file(o.key);
+    sequence = link::SequenceFile(link::SequenceFile::beside(o.key)).next();
+  } else if (kind != fw::CommandKind::stop && kind != fw::CommandKind::estop) {
+    throw UsageError(std::string(fw::to_string(kind)) + " must be signed: --key SECRET_KEY_FILE");
+  }
+  auto l = open_lcm(o.url);
+  link::CommandSender sender(*l, sk);
+  sender.send(kind, sequence);
+  std::cout << "sent " << fw::to_string(kind) << (sk ? " (signed, sequence " + std::to_string(sequence) + ")" : " (unsigned)")
+            << "\n";
+  if (o.wait) {
+    const auto s = wait_status(*l, 2.0);
+    if (!s) throw std::runtime_error("no status from the controller within 2 s");
+    print_status(*s);
+  }
+  return 0;
+}
+
+// ---- status / monitor / log ----
+struct ListenOpts {
+  std::string url = kDefaultUrl;
+  bool json = false;
+  double seconds = 2.0;
+  std::string file;
+};
+
+int status(const ListenOpts& o) {
+  auto l = open_lcm(o.url);
+  const auto s = wait_status(*l, o.seconds);
+  if (!s) throw std::runtime_error("no status from the controller within " + fixed(o.seconds, 1) + " s on " + o.url);
+  if (o.json) {
+    std::cout << status_json(*s).dump() << "\n";
+  } else {
+    print_status(*s);
+  }
+  return 0;
+}
+
+struct MonitorState {
+  std::optional<coweld_lcm::status_t> status;
+  std::optional<coweld_lcm::telemetry_t> telemetry;
+  void on_status(const lcm::ReceiveBuffer*, const std::string&, const coweld_lcm::status_t* s) { status = *s; }
+  void on_telemetry(const lcm::ReceiveBuffer*, const std::string&, const coweld_lcm::telemetry_t* t) { telemetry = *t; }
+};
+
+int monitor(const ListenOpts& o) {
+  auto l = open_lcm(o.url);
+  MonitorState m;
+  l->subscribe(link::kStatusChannel, &MonitorState::on_status, &m);
+  l->subscribe(link::kTelemetryChannel, &MonitorState::on_telemetry, &m);
+  std::signal(SIGINT, on_interrupt);
+  const auto t0 = Clock::now();
+  auto next = Clock::now();
+  while (!g_interrupted && (o.seconds <= 0.0 || since(t0) < o.seconds)) {
+    l->handleTimeout(20);
+    if (Clock::now() < next) continue;
+    next = Clock::now() + std::chrono::milliseconds(250);
+    std::cout << "\x1b[2J\x1b[H" << "coweld monitor  " << o.url << "  (Ctrl-C to quit)\n\n";
+    if (m.status) print_status(*m.status);
+    else std::cout << "no status yet\n";
+    if (m.telemetry) {
+      const auto& t = *m.telemetry;
+      std::cout << "\n robot   |internal error| N   |wrench f| N    max|q_cmd - q| rad\n";
+      for (int r = 0; r < t.robot_count; ++r) {
+        const auto& e = t.internal_error[static_cast<std::size_t>(r)];
+        const auto& w = t.wrench[static_cast<std::size_t>(r)];
+        double track = 0.0;
+        for (int a = 0; a < 6; ++a) {
+          track = std::max(track, std::abs(t.q_cmd[static_cast<std::size_t>(r)][static_cast<std::size_t>(a)] -
+                                           t.q[static_cast<std::size_t>(r)][static_cast<std::size_t>(a)]));
+        }
+        std::cout << "  " << r + 1 << "      " << std::setw(10) << fixed(std::sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]), 3)
+                  << "        " << std::setw(10) << fixed(std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]), 2) << "      "
+                  << std::setw(10) << fixed(track, 5) << "\n";
+      }
+      const double* x = t.external_error;
+      std::cout << "\n external force error " << fixed(std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]), 3)
+                << " N, object correction " << fixed(1e3 * std::sqrt(t.object_offset[0] * t.object_offset[0] +
+                                                                      t.object_offset[1] * t.object_offset[1] +
+                                                                      t.object_offset[2] * t.object_offset[2]),
+                                                     3)
+                << " mm, force control " << (t.closed_chain ? "on" : "off") << ", arc " << (t.arc ? "on" : "off") << "\n";
+    }
+    std::cout << std::flush;
+  }
+  return 0;
+}
+
+int log_record(const ListenOpts& o) {
+  auto l = open_lcm(o.url);
+  link::LogRecorder rec(*l, o.file);
+  std::signal(SIGINT, on_interrupt);
+  const auto t0 = Clock::now();
+  while (!g_interrupted && (o.seconds <= 0.0 || since(t0) < o.seconds)) l->handleTimeout(50);
+  rec.close();
+  std::cout << "recorded " << rec.events() << " messages (" << rec.telemetry() << " telemetry) into " << o.file << "\n";
+  return 0;
+}
+
+// ---- report / demo ----
+struct ReportOpts {
+  std::string log;
+  std::string out;
+  bool json = false;
+};
+
+int report(const ReportOpts& o) {
+  const link::RunLog log = link::read_run_log(o.log);
+  if (log.telemetry.empty()) throw std::runtime_error(o.log + ": no telemetry in the log");
+  const link::RunMetrics m = link::run_metrics(log);
+  std::vector<fs::path> files;
+  if (!o.out.empty()) files = link::write_run_report(log, m, o.out);
+  if (o.json) {
+    std::cout << link::to_json(m).dump() << "\n";
+    return 0;
+  }
+  std::cout << link::format_metrics(m);
+  for (const auto& f : files) std::cout << "  wrote " << f.string() << "\n";
+  return 0;
+}
+
+struct DemoOpts {
+  demo::DemoOptions d;
+  bool json = false;
+};
+
+int run_demo(const DemoOpts& o) {
+  std::ostringstream quiet;
+  const demo::DemoResult r = demo::run_demo(o.d, o.json ? static_cast<std::ostream&>(quiet) : std::cout);
+  if (o.json) {
+    nlohmann::json j = link::to_json(r.metrics);
+    j["plan_time_s"] = r.plan_seconds;
+    j["job_bytes"] = r.job_bytes;
+    j["upload_time_s"] = r.upload.seconds;
+    j["upload_resends"] = r.upload.resends;
+    j["run_wall_time_s"] = r.run_seconds;
+    j["lcm_url"] = r.lcm_url;
+    nlohmann::json files = nlohmann::json::array();
+    for (const auto& f : r.files) files.push_back(f.string());
+    j["files"] = files;
+    std::cout << j.dump() << "\n";
+    return 0;
+  }
+  std::cout << "\n" << link::format_metrics(r.metrics);
+  for (const auto& f : r.files) std::cout << "  wrote " << f.string() << "\n";
+  return 0;
+}
+
+}  // namespace
+
+void add_link_commands(CLI::App& app) {
+  auto* key = app.add_subcommand("key", "Host signing keys (Ed25519)");
+  auto* gen = key->add_subcommand("gen", "Make a key pair: PREFIX.key (secret, 0600) and PREFIX.pub");
+  auto ko = std::make_shared<KeyOpts>();
+  gen->add_option("--out", ko->out, "File prefix")->capture_default_str();
+  gen->add_flag("--force", ko->force, "Replace an existing key pair");
+  gen->callback([ko] { key_gen(*ko); });
+  key->require_subcommand(1);
+
+  auto* up = app.add_subcommand("upload", "Upload a job to the controller in signed, acknowledged chunks");
+  auto uo = std::make_shared<UploadOpts>();
+  up->add_option("job", uo->job, "Job file")->required();
+  up->add_option("--key", uo->key, "Host secret key file")->required();
+  up->add_option("--lcm-url", uo->url, "LCM URL")->capture_default_str();
+  up->add_option("--chunk-size", uo->chunk_size, "Bytes per chunk (<= 262144)")->capture_default_str();
+  up->add_option("--timeout", uo->timeout, "Seconds to wait for each acknowledgement")->capture_default_str();
+  up->add_option("--resume", uo->resume_id, "Resume the interrupted upload with this id");
+  up->add_flag("--json", uo->json, "Machine-readable result");
+  up->callback([uo] {
+    if (upload(*uo) != 0) throw std::runtime_error("upload failed");
+  });
+
+  const std::pair<const char*, fw::CommandKind> cmds[] = {
+      {"start", fw::CommandKind::start}, {"pause", fw::CommandKind::pause}, {"resume", fw::CommandKind::resume},
+      {"stop", fw::CommandKind::stop},   {"reset", fw::CommandKind::reset}, {"estop", fw::CommandKind::estop}};
+  for (const auto& [name, kind] : cmds) {
+    auto* c = app.add_subcommand(name, std::string("Send the ") + name + " command (signed; stop and estop also unsigned)");
+    auto co = std::make_shared<CommandOpts>();
+    c->add_option("--key", co->key, "Host secret key file");
+    c->add_option("--lcm-url", co->url, "LCM URL")->capture_default_str();
+    c->add_flag("--wait", co->wait, "Print the controller's status afterwards");
+    const fw::CommandKind k = kind;
+    c->callback([co, k] { command(k, *co); });
+  }
+
+  auto* st = app.add_subcommand("status", "Print the controller's status");
+  auto so = std::make_shared<ListenOpts>();
+  st->add_option("--lcm-url", so->url, "LCM URL")->capture_default_str();
+  st->add_option("--wait", so->seconds, "Seconds to wait for a status")->capture_default_str();
+  st->add_flag("--json", so->json, "Machine-readable status");
+  st->callback([so] { status(*so); });
+
+  auto* mon = app.add_subcommand("monitor", "A live table of state, forces and tracking on the terminal");
+  auto mo = std::make_shared<ListenOpts>();
+  mo->seconds = 0.0;
+  mon->add_option("--lcm-url", mo->url, "LCM URL")->capture_default_str();
+  mon->add_option("--duration", mo->seconds, "Seconds (0 = until Ctrl-C)")->capture_default_str();
+  mon->callback([mo] { monitor(*mo); });
+
+  auto* lg = app.add_subcommand("log", "LCM log files");
+  auto* rec = lg->add_subcommand("record", "Record every coweld message into an LCM log file (lcm-logplayer reads it)");
+  auto ro = std::make_shared<ListenOpts>();
+  ro->seconds = 0.0;
+  rec->add_option("file", ro->file, "Log file")->required();
+  rec->add_option("--lcm-url", ro->url, "LCM URL")->capture_default_str();
+  rec->add_option("--duration", ro->seconds, "Seconds (0 = until Ctrl-C)")->capture_default_str();
+  rec->callback([ro] { log_record(*ro); });
+  lg->require_subcommand(1);
+
+  auto* rep = app.add_subcommand("report", "Metrics and plots from a recorded run (LCM log file)");
+  auto rpo = std::make_shared<ReportOpts>();
+  rep->add_option("log", rpo->log, "LCM log file")->required();
+  rep->add_option("--out", rpo->out, "Directory for the CSV and PNG plots");
+  rep->add_flag("--json", rpo->json, "Metrics as JSON (coweld sim --json keys where they exist)");
+  rep->callback([rpo] { report(*rpo); });
+
+  auto* dm = app.add_subcommand("demo", "Plan the paper cell, run it on the simulated controller over LCM, report");
+  auto dmo = std::make_shared<DemoOpts>();
+  dm->add_option("--out", dmo->d.out, "Directory for the log, CSV and plots")->capture_default_str();
+  dm->add_option("--lcm-url", dmo->d.lcm_url, "LCM URL of a real network (default: udpm in a private namespace)");
+  dm->add_option("--speed", dmo->d.sim_speed, "Simulated / wall time (0 = as fast as possible)")->capture_default_str();
+  dm->add_flag("--json", dmo->json, "Print the metrics as JSON (coweld sim --json keys where they exist)");
+  dm->callback([dmo] { run_demo(*dmo); });
+}
+
+}  // namespace coweld::cli

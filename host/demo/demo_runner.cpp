@@ -1,0 +1,158 @@
+#include "host/demo/demo_runner.hpp"
+
+#include "common/cell_file.hpp"
+#include "common/data_paths.hpp"
+#include "common/job_format.hpp"
+#include "common/link_protocol.hpp"
+#include "common/signing.hpp"
+#include "firmware/comms_thread.hpp"
+#include "firmware/fw_config.hpp"
+#include "firmware/fw_runtime.hpp"
+#include "host/link/command_sender.hpp"
+#include "host/link/log_recorder.hpp"
+#include "host/link/private_netns.hpp"
+#include "host/plan/planner.hpp"
+
+#include <coweld_lcm/status_t.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include <chrono>
+#include <iomanip>
+#include <ostream>
+#include <stdexcept>
+
+namespace coweld::demo {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+struct StatusWatch {
+  coweld_lcm::status_t last{};
+  bool seen = false;
+  void on(const lcm::ReceiveBuffer*, const std::string&, const coweld_lcm::status_t* s) {
+    last = *s;
+    seen = true;
+  }
+  fw::State state() const { return static_cast<fw::State>(last.state); }
+};
+
+}  // namespace
+
+DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
+  DemoResult res;
+  res.lcm_url = o.lcm_url;
+  if (res.lcm_url.empty()) {
+    std::string why;
+    if (!link::enter_private_netns(why)) {
+      throw std::runtime_error("demo: cannot make a private network namespace for udpm (" + why +
+                               "); run as root, or give --lcm-url for a real network");
+    }
+    res.lcm_url = link::kPrivateUdpmUrl;
+  } else if (res.lcm_url.rfind("memq", 0) == 0) {
+    throw std::runtime_error("demo: memq:// delivers only inside one LCM instance; host and controller have one each");
+  }
+
+  // 1. Plan.
+  const auto t_plan = Clock::now();
+  progress << "demo: planning cell " << o.cell << " ..." << std::endl;
+  const CellModel cell = load_cell_file(resolve_cell_file(o.cell));
+  plan::PlanReport rep;
+  const Job job = plan::plan_job(cell, plan::PlanOptions{}, rep);
+  const std::vector<std::uint8_t> bytes = encode_job(job);
+  res.plan_seconds = since(t_plan);
+  res.job_bytes = bytes.size();
+  std::vector<std::string> names;
+  for (const auto& r : job.robots) names.push_back(r.name);
+  progress << "demo: planned " << job.samples.size() << " samples (" << std::fixed << std::setprecision(1)
+           << job.samples.size() * job.header.period << " s of motion), job " << bytes.size() / 1024 << " KiB, in "
+           << std::setprecision(2) << res.plan_seconds << " s" << std::endl;
+
+  // 2. The controller on the simulated board, holding a fresh host key's public half.
+  init_sodium();
+  const KeyPair keys = generate_key_pair();
+  fw::FwConfig config = fw::read_fw_config(o.controller_config.empty() ? data_dir() / "controllers" / "paper-sim.yaml"
+                                                                        : std::filesystem::path(o.controller_config));
+  config.host_public_key = keys.public_key;
+  config.lcm_url = res.lcm_url;
+  fw::RuntimeOptions ro;
+  ro.board = fw::BoardKind::sim;
+  ro.sim_speed = o.sim_speed;
+  fw::FwRuntime rt(config, ro);
+  fw::CommsOptions co;
+  co.lcm_url = res.lcm_url;
+  co.host_key = keys.public_key;
+  co.telemetry_decimation = o.telemetry_decimation;
+  fw::CommsThread comms(co, rt.controller(), rt.store());
+  rt.start();
+  comms.start();
+  progress << "demo: controller running on the simulated board (" << config.robots.size() << " robots, "
+           << config.period * 1e3 << " ms cycle), LCM " << res.lcm_url << std::endl;
+
+  // 3. The host: record everything, watch the status.
+  lcm::LCM host(res.lcm_url);
+  if (!host.good()) throw std::runtime_error("demo: LCM " + res.lcm_url + " is not usable");
+  std::filesystem::create_directories(o.out);
+  res.log = o.out / "run.lcmlog";
+  link::LogRecorder recorder(host, res.log);
+  StatusWatch watch;
+  host.subscribe(link::kStatusChannel, &StatusWatch::on, &watch);
+  const auto t_run = Clock::now();
+  auto wait_for = [&](auto done, double seconds, const char* what) {
+    const auto t0 = Clock::now();
+    while (!done()) {
+      host.handleTimeout(20);
+      if (since(t0) > seconds) throw std::runtime_error(std::string("demo: timed out waiting for ") + what);
+    }
+  };
+  wait_for([&] { return watch.seen && watch.state() == fw::State::idle; }, 30.0, "the controller to boot (Idle)");
+
+  // 4. Upload the signed job in acknowledged chunks.
+  std::uint64_t seq = 0;
+  link::UploadOptions uo;
+  uo.chunk_size = 64u * 1024u;  // fits a stock socket buffer; the link retries what is lost
+  link::JobUploader uploader(host, keys.secret_key, uo);
+  res.upload = uploader.upload(bytes, ++seq);
+  if (!res.upload.accepted()) throw std::runtime_error("demo: upload not accepted: " + res.upload.reason);
+  progress << "demo: uploaded " << res.upload.bytes << " bytes in " << res.upload.chunk_count << " chunks ("
+           << res.upload.resends << " resent) in " << std::setprecision(3) << res.upload.seconds << " s" << std::endl;
+  wait_for([&] { return watch.state() == fw::State::job_loaded; }, 10.0, "the job to load");
+
+  // 5. Start and weld.
+  link::CommandSender sender(host, keys.secret_key);
+  sender.send(fw::CommandKind::start, ++seq);
+  double next_print = 0.0;
+  wait_for(
+      [&] {
+        const fw::State s = watch.state();
+        if (since(t_run) >= next_print) {
+          progress << "demo: " << std::left << std::setw(9) << fw::to_string(s) << std::right << " job time "
+                   << std::setprecision(1) << watch.last.job_time << " / " << watch.last.job_duration << " s" << std::endl;
+          next_print += 2.0;
+        }
+        return s == fw::State::done || s == fw::State::fault || s == fw::State::estop;
+      },
+      o.timeout, "the job to finish");
+  // Let the last telemetry and status arrive, then shut the controller down.
+  const auto t_tail = Clock::now();
+  while (since(t_tail) < 0.5) host.handleTimeout(20);
+  comms.stop();
+  rt.stop();
+  recorder.close();
+  res.run_seconds = since(t_run);
+
+  // 6. Report from the recorded log, as `coweld report` does.
+  const link::RunLog log = link::read_run_log(res.log);
+  res.metrics = link::run_metrics(log, names);
+  res.files = link::write_run_report(log, res.metrics, o.out);
+  res.files.insert(res.files.begin(), res.log);
+  if (watch.state() != fw::State::done) {
+    throw std::runtime_error("demo: the job ended in " + std::string(fw::to_string(watch.state())) + ": " +
+                             watch.last.fault_text + " (log and plots in " + o.out.string() + ")");
+  }
+  return res;
+}
+
+}  // namespace coweld::demo
