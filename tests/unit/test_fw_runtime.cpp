@@ -72,13 +72,13 @@ struct Weld {
   std::uint64_t dropped = 0;
 };
 
-Weld run_whole_job(FwRuntime& rt) {
+Weld run_whole_job(FwRuntime& rt, std::uint64_t max_cycles = 40000) {
   Weld w;
   auto& c = rt.controller();
   double sum2 = 0.0;
   long n = 0;
   double weld_start = -1.0;
-  for (std::uint64_t k = 0; k < 40000 && c.state() != State::done && c.state() != State::fault &&
+  for (std::uint64_t k = 0; k < max_cycles && c.state() != State::done && c.state() != State::fault &&
                             c.state() != State::estop;
        ++k) {
     rt.run_cycles(1);
@@ -191,4 +191,28 @@ TEST(FwRuntime, JobProgramMatchesTheSimulatorsPipelineConfig) {
   EXPECT_TRUE(p.pipeline.gains.inner.b.isApprox(ref.gains.inner.b));
   EXPECT_DOUBLE_EQ(p.pipeline.gains.outer.sigma, ref.gains.outer.sigma);
   EXPECT_DOUBLE_EQ(p.pipeline.dt, ref.dt);
+}
+
+// 2 ms must work as well as 5 ms: the job planned at the controller's period, the buses at
+// 71.75 % worst-case load, the same force control.
+TEST(FwRuntime, WeldsAtTwoMilliseconds) {
+  CellModel cell = load_cell_file(resolve_cell_file("paper"));
+  cell.planner.controller_period = 0.002;
+  plan::PlanReport rep;
+  const std::vector<std::uint8_t> bytes = encode_job(plan::plan_job(cell, plan::PlanOptions{}, rep));
+  FwConfig cfg = paper_config();
+  cfg.period = 0.002;
+  FwRuntime rt(cfg, RuntimeOptions{});
+  rt.start_inline();
+  run_until(rt, State::idle, 1000);
+  upload(rt, bytes, 1);
+  rt.run_cycles(1);
+  ASSERT_EQ(rt.controller().state(), State::job_loaded) << describe(rt);
+  ASSERT_TRUE(rt.controller().post(Command{CommandKind::start, 2, 0}));
+  const Weld w = run_whole_job(rt, 100000);
+  ASSERT_EQ(rt.controller().state(), State::done) << describe(rt);
+  std::printf("2 ms: internal RMS %.3f N, max %.3f N, external max %.3f N\n", w.internal_rms, w.internal_max,
+              w.external_max);
+  EXPECT_GT(w.welding_samples, 2500);
+  EXPECT_LT(w.internal_rms, 0.5);
 }
