@@ -100,6 +100,7 @@ install(FILES data/systemd/coweld.sysusers DESTINATION lib/sysusers.d RENAME cow
 install(FILES data/systemd/60-coweld.rules DESTINATION lib/udev/rules.d COMPONENT fw)
 install(FILES data/systemd/80-coweld-can.network DESTINATION "${COWELD_SHARE}/systemd" COMPONENT fw)
 install(PROGRAMS tools/preflight DESTINATION "${COWELD_SHARE}/tools" COMPONENT fw)
+install(PROGRAMS tools/launch DESTINATION "${COWELD_SHARE}/tools" COMPONENT fw)
 if(EXISTS "${PROJECT_SOURCE_DIR}/tools/latency")
   install(PROGRAMS tools/latency DESTINATION "${COWELD_SHARE}/tools" COMPONENT fw)
 endif()
@@ -125,7 +126,7 @@ coweld-fw runs the welding cell's real-time cyclic executive (CiA 402 over Socke
 wrist F/T sensors over UDP, signed jobs over LCM) as the systemd service coweld-fw,
 with the shipped robot, cell and controller files and tools/preflight.")
 set(CPACK_DEBIAN_FW_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18)")
-set(CPACK_DEBIAN_FW_PACKAGE_RECOMMENDS "iproute2, can-utils")
+set(CPACK_DEBIAN_FW_PACKAGE_RECOMMENDS "iproute2, can-utils, libsocketcan2")
 set(CPACK_DEBIAN_FW_PACKAGE_CONTROL_EXTRA
   "${PROJECT_SOURCE_DIR}/data/systemd/postinst;${PROJECT_SOURCE_DIR}/data/systemd/prerm")
 set(CPACK_DEBIAN_FW_PACKAGE_CONTROL_STRICT_PERMISSION ON)

@@ -3,6 +3,7 @@
 //   coweld-fw --board sim|linux --config FILE [--host-key FILE] [--allow-non-rt]
 //   coweld-fw --check-config FILE          parse and check a configuration, print a summary
 //   coweld-fw --print-state-machine        every transition, one per line
+//   coweld-fw --preflight --config FILE [--fix]   is this board ready? (firmware/preflight.hpp)
 //
 // Start-up: read the configuration (every error names file, line and key), load the host's
 // public key (no key, no run: unsigned jobs are never accepted), build the board, the buses,
@@ -19,6 +20,7 @@
 #include "firmware/comms_thread.hpp"
 #include "firmware/fw_config.hpp"
 #include "firmware/fw_runtime.hpp"
+#include "firmware/preflight.hpp"
 #include "firmware/state_machine.hpp"
 
 #include <CLI/CLI.hpp>
@@ -90,6 +92,10 @@ int main(int argc, char** argv) {
   std::string lcm_url;
   std::string state_dir;
   app.add_flag("--print-state-machine", print_sm, "Print every transition of the state machine, one per line");
+  bool preflight = false;
+  bool preflight_fix = false;
+  app.add_flag("--preflight", preflight, "Check that this board is ready (kernel, limits, CPU, CAN, F/T); exit 1 on FAIL");
+  app.add_flag("--fix", preflight_fix, "With --preflight: bring the CAN interfaces up at the configured bitrate");
   app.add_option("--check-config", check_config, "Check a configuration file and print a summary");
   app.add_option("--board", board, "sim | linux")->check(CLI::IsMember({"sim", "linux"}));
   app.add_option("--config", config_file, "Controller configuration file (coweld-fw/1)");
@@ -116,6 +122,7 @@ int main(int argc, char** argv) {
     std::fputs(buf.data(), stdout);
     return 0;
   }
+  if (preflight) return coweld::fw::preflight_main(config_file, coweld::fw::PreflightOptions{preflight_fix, 0.5}, std::cout);
   using namespace coweld;
   using namespace coweld::fw;
   FwConfig config;

@@ -203,20 +203,32 @@ TEST(FlashTool, DryRunPrintsEveryStep) {
   EXPECT_EQ(sh(flash + " --board b --config /nonexistent.yaml").exit_code, 2);
 }
 
-// tools/preflight on this machine (not a controller board): it must run every check, print the
-// table and fail on what a board would need.
+// tools/preflight on this machine (not a controller board): it runs `coweld-fw --preflight`
+// (firmware/preflight.hpp, tests/unit/test_preflight.cpp), prints the table and fails on what a
+// board would need; without a coweld-fw it says so in the same table.
 TEST(PreflightTool, PrintsATableAndFailsOffBoard) {
   const std::string preflight = (kSource / "tools" / "preflight").string();
-  const ShellRun r = sh(preflight + " --no-service --no-ft --fw /bin/false --config " +
-                   quoted(kSource / "data" / "controllers" / "paper-linux.yaml"));
-  EXPECT_EQ(r.exit_code, 1) << r.out;  // at least the config check fails (/bin/false)
+  const ShellRun missing = sh(preflight + " --no-service --fw /nonexistent/coweld-fw --config " +
+                              quoted(kSource / "data" / "controllers" / "paper-linux.yaml"));
+  EXPECT_EQ(missing.exit_code, 1) << missing.out;
+  EXPECT_NE(missing.out.find("FAIL  coweld-fw"), std::string::npos) << missing.out;
+  EXPECT_NE(missing.out.find("failed,"), std::string::npos) << missing.out;
+  EXPECT_EQ(sh(preflight + " --bogus").exit_code, 2);
+  const std::string fw = COWELD_FW;
+  if (!fs::exists(fw)) GTEST_SKIP() << fw << " is not built";
+  // The shipped config names host.pub next to it: a copy with a key.
+  TempDir dir;
+  fs::copy_file(kSource / "data" / "controllers" / "paper-linux.yaml", dir.path() / "controller.yaml");
+  std::ofstream(dir.path() / "host.pub") << std::string(64, 'a') << "\n";
+  const ShellRun r = sh(preflight + " --no-service --fw " + quoted(fs::path(fw)) + " --config " + quoted(dir.path() / "controller.yaml"));
+  EXPECT_EQ(r.exit_code, 1) << r.out;  // no PREEMPT_RT, no CAN interfaces, no F/T sensors here
   for (const std::string row : {"kernel", "rtprio", "memlock", "isolation", "clock", "config", "can:can0",
-                                "can:can1", "can:can2"}) {
+                                "can:can1", "can:can2", "ft:robot1"}) {
     EXPECT_NE(r.out.find(" " + row + " "), std::string::npos) << "no row '" << row << "' in:\n" << r.out;
   }
-  EXPECT_NE(r.out.find("FAIL  config"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("PASS  config"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("FAIL  can:can0"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("failed,"), std::string::npos) << r.out;
-  EXPECT_EQ(sh(preflight + " --bogus").exit_code, 2);
 }
 
 // The Debian packages' Depends (top-level CMakeLists.txt, as written into CPackConfig.cmake)
@@ -275,7 +287,8 @@ TEST(DebDepends, CoverEveryNeededLibrary) {
 
 TEST(DeployScripts, ShellcheckClean) {
   if (sh("command -v shellcheck").exit_code != 0) GTEST_SKIP() << "shellcheck is not installed";
-  const ShellRun r = sh("shellcheck " + quoted(kSource / "tools" / "flash") + " " + quoted(kSource / "tools" / "preflight"));
+  const ShellRun r = sh("shellcheck " + quoted(kSource / "tools" / "flash") + " " + quoted(kSource / "tools" / "preflight") +
+                        " " + quoted(kSource / "tools" / "launch"));
   EXPECT_EQ(r.exit_code, 0) << r.out;
 }
 

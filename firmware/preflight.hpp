@@ -1,0 +1,114 @@
+#pragma once
+// `coweld-fw --preflight --config FILE [--fix]`: is this board ready to run the controller?
+// Run on the board before the service starts (tools/launch, tools/preflight, tools/flash).
+// Every check gives PASS, WARN or FAIL, a detail and, when not PASS, the fix:
+//   config      the configuration reads (read_fw_config: bus load, key, robot files, ...)
+//   kernel      PREEMPT_RT (board/linux/rt_setup.hpp kernel_rt_info)
+//   rtprio      SCHED_FIFO at rt.priority is permitted: tried on a short-lived thread (the
+//               policy dies with it), with RLIMIT_RTPRIO in the message
+//   memlock     memory locking is permitted: RLIMIT_MEMLOCK unlimited, or mlock of a probe
+//               buffer succeeds (root / CAP_IPC_LOCK), then unlocked
+//   isolation   rt.cpu exists and is isolated (/sys/devices/system/cpu/isolated, isolcpus= /
+//               nohz_full= on /proc/cmdline); WARN only: the controller runs without it, with
+//               more jitter
+//   clock       the clocksource (WARN only)
+//   can:<if>    per socketcan bus: AF_CAN in the kernel, the interface exists, is a CAN
+//               device, is up, at the configured bitrate (libsocketcan), not bus-off.
+//               --fix sets the bitrate and brings it up (libsocketcan, needs CAP_NET_ADMIN)
+//   ft:<robot>  per F/T sensor: an EtherDAQ start request is sent and a record must arrive
+//               within ft_wait seconds (the sensor is stopped again afterwards)
+// Exit status (preflight_exit_code): 1 when any check FAILs, else 0.
+//
+// libsocketcan is loaded at run time (dlopen "libsocketcan.so.2"), not linked: the programs
+// that link the firmware core (the host's coweld, the tests) do not need it, and a board
+// without it still gets every other check (the bitrate row then says to install
+// libsocketcan2).
+//
+// Start-up tool, never on the RT path: may allocate, block briefly and throw nothing.
+
+#include "board/linux/rt_setup.hpp"
+#include "firmware/fw_config.hpp"
+
+#include <cstdint>
+#include <iosfwd>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace coweld::fw {
+
+enum class CheckStatus : std::uint8_t { pass, warn, fail };
+const char* to_string(CheckStatus s) noexcept;  // "PASS", "WARN", "FAIL"
+
+struct PreflightCheck {
+  std::string name;    // "kernel", "can:can0", "ft:robot1", ...
+  CheckStatus status = CheckStatus::pass;
+  std::string detail;  // what was found
+  std::string fix;     // what to do about it (empty on PASS)
+};
+
+struct PreflightOptions {
+  bool fix = false;      // bring CAN interfaces up at the configured bitrate
+  double ft_wait = 0.5;  // s to wait for a first F/T record
+};
+
+struct PreflightReport {
+  std::vector<PreflightCheck> checks;
+  int failed() const noexcept;
+  int warned() const noexcept;
+  const PreflightCheck* find(const std::string& name) const noexcept;
+};
+
+// --- pure evaluations (what the probes found -> a check), tested with made-up facts ---------
+
+PreflightCheck check_kernel(const board::KernelRtInfo& info);
+
+/// "0-2,5" -> {0, 1, 2, 5}; empty or malformed parts are skipped ("managed_irq," flags of
+/// isolcpus are words, not numbers, and are ignored too).
+std::vector<int> parse_cpu_list(const std::string& list);
+
+/// cpu: rt.cpu (-1: not pinned). cmdline: /proc/cmdline. isolated: the content of
+/// /sys/devices/system/cpu/isolated (std::nullopt when unreadable). cpus: CPUs online.
+PreflightCheck check_isolation(int cpu, const std::string& cmdline, const std::optional<std::string>& isolated,
+                               int cpus);
+
+/// What was found about one SocketCAN interface.
+struct CanProbe {
+  bool af_can = false;   // socket(PF_CAN, SOCK_RAW, CAN_RAW) works
+  int af_can_errno = 0;
+  bool exists = false;
+  bool is_can = false;   // /sys/class/net/<if>/type == ARPHRD_CAN (280)
+  bool up = false;       // IFF_UP
+  bool lib = false;      // libsocketcan could be loaded
+  std::optional<std::uint32_t> bitrate;  // can_get_bittiming (none on vcan)
+  std::optional<int> state;              // can_get_state: CAN_STATE_* of linux/can/netlink.h
+};
+
+PreflightCheck check_can(const FwCanConfig& can, const CanProbe& probe);
+
+// --- probes of this machine ------------------------------------------------------------------
+
+CanProbe probe_can(const std::string& interface);
+/// Sets the bitrate and starts the interface (libsocketcan); "" on success, else why not.
+std::string fix_can(const std::string& interface, std::uint32_t bitrate);
+
+PreflightCheck check_rt_permissions(int priority);
+PreflightCheck check_memlock(bool lock_memory, std::size_t job_capacity);
+PreflightCheck check_clock();
+PreflightCheck check_ft(const std::string& robot, const FwFtConfig& ft, double wait);
+
+/// Every check for `config` (nullptr: it did not read; `config_error` says why and only the
+/// machine's checks run).
+PreflightReport run_preflight(const FwConfig* config, const std::string& config_error,
+                              const PreflightOptions& options);
+
+/// The table: "RESULT CHECK DETAIL", one row per check, "      fix: ..." under each non-PASS,
+/// then "preflight: N failed, M warnings".
+void print_preflight(const PreflightReport& report, std::ostream& out);
+/// 1 when any check failed, else 0.
+int preflight_exit_code(const PreflightReport& report) noexcept;
+
+/// What `coweld-fw --preflight` does: read the config, run, print; returns the exit code.
+int preflight_main(const std::string& config_file, const PreflightOptions& options, std::ostream& out);
+
+}  // namespace coweld::fw
