@@ -11,11 +11,15 @@
 #include <algorithm>
 #include <cctype>
 #include <chrono>
+#include <cmath>
 #include <iomanip>
 #include <iostream>
+#include <limits>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
 namespace coweld::cli {
@@ -192,8 +196,12 @@ struct CheckOpts {
 };
 
 void run_check(const CheckOpts& o) {
-  const CellModel cell = load_cell(o.cell);
   const Job job = input([&] { return read_job_file(o.job); });
+  // Without --cell: the cell the job names in its header (data/cells/NAME.yaml).
+  if (o.cell.empty() && job.header.cell_name.empty()) {
+    throw UsageError(o.job + ": the job names no cell; give --cell");
+  }
+  const CellModel cell = load_cell(o.cell.empty() ? job.header.cell_name : o.cell);
   const auto t0 = Clock::now();
   const CellMap map = input([&] {
     return o.map.empty() ? CellMap::from_cell(cell, o.resolution) : CellMap::read(o.map, cell.bounds);
@@ -249,7 +257,33 @@ nlohmann::json check_json(const JobCheckReport& r) {
                      {"first_sample", sp.first_sample}, {"last_sample", sp.last_sample}, {"t0", sp.t0}, {"t1", sp.t1},
                      {"depth", sp.depth}, {"deepest_sample", sp.deepest_sample}});
   }
-  return {{"ok", !r.collision()}, {"spans", spans},       {"samples", r.samples},
+  // The summary keys of the issue: the verdict, the smallest clearance over every checked pair
+  // (0 when some pair touches), and each colliding pair once (over all its spans).
+  double min_clearance = std::numeric_limits<double>::infinity();
+  for (const ClassMinimum& m : r.minimum) {
+    if (m.found) min_clearance = std::min(min_clearance, m.clearance.distance);
+  }
+  nlohmann::json pairs = nlohmann::json::array();
+  std::map<std::tuple<std::string, std::string, std::string>, std::size_t> seen;
+  for (const auto& sp : r.spans) {
+    const auto key = std::make_tuple(std::string(to_string(sp.pair_class)), sp.first, sp.second);
+    const auto it = seen.find(key);
+    if (it == seen.end()) {
+      seen.emplace(key, pairs.size());
+      pairs.push_back({{"class", to_string(sp.pair_class)}, {"first", part_json(sp.first)}, {"second", part_json(sp.second)},
+                       {"first_sample", sp.first_sample}, {"last_sample", sp.last_sample}, {"spans", 1},
+                       {"depth_m", sp.depth}});
+    } else {
+      nlohmann::json& e = pairs[it->second];
+      e["last_sample"] = sp.last_sample;
+      e["spans"] = e["spans"].get<int>() + 1;
+      e["depth_m"] = std::max(e["depth_m"].get<double>(), sp.depth);
+    }
+  }
+  return {{"collision_free", !r.collision()},
+          {"min_clearance_m", std::isfinite(min_clearance) ? nlohmann::json(min_clearance) : nlohmann::json(nullptr)},
+          {"pairs", pairs},
+          {"ok", !r.collision()}, {"spans", spans},       {"samples", r.samples},
           {"checked", r.checked},       {"every", r.every},
           {"colliding_samples", r.colliding}, {"seconds", r.seconds},
           {"first_collision", first},   {"minimum", minimum}};
@@ -297,7 +331,7 @@ void add_map_commands(CLI::App& app) {
   auto co = std::make_shared<CheckOpts>();
   CLI::App* check = app.add_subcommand("check", "Collision check of a job against its cell (exit 1 on a collision)");
   check->add_option("job", co->job, "Job file")->required();
-  check->add_option("--cell", co->cell, "Cell name or cell file the job was planned for")->required();
+  check->add_option("--cell", co->cell, "Cell name or cell file the job was planned for (default: the job's cell name)");
   check->add_option("--map", co->map, "Map file (.bt/.ot, e.g. from `coweld map` with scans); default: the cell's primitives");
   check->add_option("--resolution", co->resolution, "Voxel edge of the map built from the cell (m, default 0.02)")
       ->check(CLI::Range(0.001, 1.0));

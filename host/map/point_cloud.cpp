@@ -394,4 +394,45 @@ void write_ply(const std::filesystem::path& file, const PointCloud& cloud, bool 
   if (!out) throw std::runtime_error(file.string() + ": write failed");
 }
 
+PointCloud scan_box(const Vec3& lo, const Vec3& hi, const Vec3& sensor, std::size_t n) {
+  if (!(lo.array() < hi.array()).all()) throw std::runtime_error("scan_box: need lo < hi on every axis");
+  if (((sensor.array() > lo.array()) && (sensor.array() < hi.array())).all()) {
+    throw std::runtime_error("scan_box: the sensor is inside the box");
+  }
+  const Vec3 size = hi - lo;
+  // Visible faces: axis a, side lo or hi, seen when the sensor is beyond that plane.
+  struct Face {
+    int axis;
+    double at;
+  };
+  std::vector<Face> faces;
+  double area = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    const int b = (a + 1) % 3, c = (a + 2) % 3;
+    if (sensor[a] < lo[a]) faces.push_back({a, lo[a]});
+    if (sensor[a] > hi[a]) faces.push_back({a, hi[a]});
+    if (sensor[a] < lo[a] || sensor[a] > hi[a]) area += size[b] * size[c];
+  }
+  PointCloud cloud;
+  cloud.reserve(n + 16 * faces.size());
+  for (const Face& f : faces) {
+    const int b = (f.axis + 1) % 3, c = (f.axis + 2) % 3;
+    const double share = static_cast<double>(n) * size[b] * size[c] / area;
+    // A grid with square-ish cells: nb x nc points at the cell centres.
+    const double step = std::sqrt(size[b] * size[c] / std::max(share, 1.0));
+    const auto nb = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(size[b] / step)));
+    const auto nc = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(size[c] / step)));
+    for (std::size_t i = 0; i < nb; ++i) {
+      for (std::size_t j = 0; j < nc; ++j) {
+        Vec3 p;
+        p[f.axis] = f.at;
+        p[b] = lo[b] + size[b] * (static_cast<double>(i) + 0.5) / static_cast<double>(nb);
+        p[c] = lo[c] + size[c] * (static_cast<double>(j) + 0.5) / static_cast<double>(nc);
+        cloud.push_back(p);
+      }
+    }
+  }
+  return cloud;
+}
+
 }  // namespace coweld

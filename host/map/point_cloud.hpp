@@ -7,6 +7,7 @@
 
 #include "common/se3.hpp"
 
+#include <cstddef>
 #include <filesystem>
 #include <vector>
 
@@ -24,5 +25,10 @@ PointCloud read_xyz(const std::filesystem::path& file);
 void write_pcd(const std::filesystem::path& file, const PointCloud& cloud, bool binary);
 void write_ply(const std::filesystem::path& file, const PointCloud& cloud, bool binary);
 void write_xyz(const std::filesystem::path& file, const PointCloud& cloud);
+
+/// A synthetic scan of the axis-aligned box [lo, hi] from a sensor outside it: about n points
+/// on a regular grid over the faces the sensor sees (in proportion to their areas), i.e. the
+/// end points a depth sensor's rays would hit. For tests and benchmarks of the map.
+PointCloud scan_box(const Vec3& lo, const Vec3& hi, const Vec3& sensor, std::size_t n);
 
 }  // namespace coweld

@@ -1,5 +1,6 @@
 #include "host/map/reachability.hpp"
 
+#include "common/jacobian.hpp"
 #include "common/opw_kinematics.hpp"
 
 #include <octomap/ColorOcTree.h>
@@ -8,7 +9,9 @@
 #include <cstdint>
 #include <fstream>
 #include <iomanip>
+#include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace coweld {
 namespace {
@@ -118,6 +121,107 @@ ReachabilityMap reachability(const CellRobot& robot, const CellBounds& bounds, d
       hits += ik_all(robot.model, to_base * tcp).count > 0;
     }
     m.fraction[i] = static_cast<float>(hits) / static_cast<float>(orientations.size());
+  }
+  return m;
+}
+
+}  // namespace coweld
+
+namespace coweld {
+
+namespace {
+
+long key_of(double x, double r) { return static_cast<long>(std::floor(x / r)); }
+
+}  // namespace
+
+int PlacementReachability::first_unreachable(const Vec3& p) const {
+  for (std::size_t k = 0; k < offsets.size(); ++k) {
+    const Vec3 x = p + offsets[k];
+    std::array<long, 3> v{};
+    bool inside = true;
+    for (std::size_t a = 0; a < 3; ++a) {
+      v[a] = key_of(x[static_cast<Eigen::Index>(a)], resolution) - first[a];
+      inside = inside && v[a] >= 0 && v[a] < count[a];
+    }
+    if (!inside) continue;  // p outside the box it was built for: no verdict, let the full evaluation decide
+    const auto i = static_cast<std::size_t>(v[0] + count[0] * (v[1] + count[1] * v[2]));
+    if (((mask[i] >> k) & 1u) == 0u) return static_cast<int>(k);
+  }
+  return -1;
+}
+
+float PlacementReachability::manipulability_at(const Vec3& x) const {
+  std::array<long, 3> v{};
+  for (std::size_t a = 0; a < 3; ++a) {
+    v[a] = key_of(x[static_cast<Eigen::Index>(a)], resolution) - first[a];
+    if (v[a] < 0 || v[a] >= count[a]) return 0.0f;
+  }
+  return manipulability[static_cast<std::size_t>(v[0] + count[0] * (v[1] + count[1] * v[2]))];
+}
+
+PlacementReachability placement_reachability(const RobotModel& model, const Pose& base,
+                                             const std::vector<Pose>& tcp_at_origin, const Vec3& box_min,
+                                             const Vec3& box_max, double resolution) {
+  if (!(resolution > 0.0)) throw std::runtime_error("placement reachability: resolution must be > 0");
+  if (tcp_at_origin.empty() || tcp_at_origin.size() > 64) {
+    throw std::runtime_error("placement reachability: need 1 to 64 TCP poses, got " +
+                             std::to_string(tcp_at_origin.size()));
+  }
+  if (!(box_min.array() <= box_max.array()).all()) throw std::runtime_error("placement reachability: empty box");
+  PlacementReachability m;
+  m.resolution = resolution;
+  const std::size_t ns = tcp_at_origin.size();
+  for (const Pose& t : tcp_at_origin) m.offsets.push_back(t.translation());
+  // Per sample, the voxel keys p + offset can fall in, padded by one voxel.
+  std::vector<std::array<long, 3>> lo(ns), hi(ns);
+  for (std::size_t a = 0; a < 3; ++a) {
+    const auto ia = static_cast<Eigen::Index>(a);
+    long gmin = std::numeric_limits<long>::max(), gmax = std::numeric_limits<long>::min();
+    for (std::size_t k = 0; k < ns; ++k) {
+      lo[k][a] = key_of(box_min[ia] + m.offsets[k][ia], resolution) - 1;
+      hi[k][a] = key_of(box_max[ia] + m.offsets[k][ia], resolution) + 1;
+      gmin = std::min(gmin, lo[k][a]);
+      gmax = std::max(gmax, hi[k][a]);
+    }
+    if (gmin < -kKeyHalf || gmax >= kKeyHalf) throw std::runtime_error("placement reachability: box too large");
+    m.first[a] = gmin;
+    m.count[a] = gmax - gmin + 1;
+  }
+  const auto nv = static_cast<std::size_t>(m.count[0] * m.count[1] * m.count[2]);
+  const std::uint64_t all = ns == 64 ? ~std::uint64_t{0} : (std::uint64_t{1} << ns) - 1u;
+  m.mask.assign(nv, all);
+  m.manipulability.assign(nv, std::numeric_limits<float>::infinity());
+  std::vector<bool> any(nv, false);
+  const Pose to_base = base.inverse();
+  for (std::size_t k = 0; k < ns; ++k) {
+    Pose tcp = tcp_at_origin[k];
+    for (long z = lo[k][2]; z <= hi[k][2]; ++z)
+      for (long y = lo[k][1]; y <= hi[k][1]; ++y)
+        for (long x = lo[k][0]; x <= hi[k][0]; ++x) {
+          const auto i = static_cast<std::size_t>((x - m.first[0]) +
+                                                  m.count[0] * ((y - m.first[1]) + m.count[1] * (z - m.first[2])));
+          tcp.translation() = (Vec3(static_cast<double>(x), static_cast<double>(y), static_cast<double>(z)) +
+                               Vec3::Constant(0.5)) * resolution;
+          const Pose target = to_base * tcp;
+          const IkSolutions sol = ik_all(model, target);
+          ++m.solved;
+          if (sol.count == 0) {
+            m.mask[i] &= ~(std::uint64_t{1} << k);
+            continue;
+          }
+          // The best-conditioned solution at this pose; the voxel keeps its worst sample.
+          double best = 0.0;
+          for (int s = 0; s < sol.count; ++s) {
+            best = std::max(best, manipulability(translational_jacobian(model, sol.q[static_cast<std::size_t>(s)],
+                                                                        target.translation())));
+          }
+          m.manipulability[i] = std::min(m.manipulability[i], static_cast<float>(best));
+          any[i] = true;
+        }
+  }
+  for (std::size_t i = 0; i < nv; ++i) {
+    if (!any[i]) m.manipulability[i] = 0.0f;
   }
   return m;
 }

@@ -61,7 +61,21 @@ PlacementObjective::PlacementObjective(const CellModel& cell) : cell_(cell), sea
   gje_ref_ = ref.gje > 0.0 ? ref.gje : 1.0;
 }
 
+std::vector<std::vector<Pose>> PlacementObjective::world_targets(const Vec3& p) const {
+  const WeldMotion motion(seam_, weld_motion_params(cell_, seam_, p));
+  std::vector<std::vector<Pose>> out(cell_.robots.size());
+  for (const double th : thetas_) {
+    const ObjectState st = motion.state(th, 1.0, 0.0);
+    for (std::size_t r = 0; r < out.size(); ++r) out[r].push_back(cell_.robots[r].base * robot_target(cell_, r, st));
+  }
+  return out;
+}
+
 PlacementScore PlacementObjective::score(const Vec3& p) const {
+  if (filter_) {
+    PlacementScore why;
+    if (!filter_(p, why)) return why;
+  }
   PlacementScore s = raw(p);
   if (!s.feasible) return s;
   const PlannerSettings& ps = cell_.planner;

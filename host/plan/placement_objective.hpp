@@ -23,7 +23,9 @@
 #include "host/plan/joint_tracker.hpp"
 #include "host/plan/seam.hpp"
 
+#include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace coweld::plan {
@@ -41,6 +43,10 @@ struct PlacementScore {
   std::string reason;
 };
 
+/// A cheap test run before the full evaluation: false rejects p (scored infeasible, with
+/// `why`'s robot, sample and reason filled in).
+using PlacementFilter = std::function<bool(const Vec3& p, PlacementScore& why)>;
+
 class PlacementObjective {
  public:
   /// Finds the reference position; throws std::runtime_error naming the box and the reason at
@@ -50,6 +56,14 @@ class PlacementObjective {
   /// Raw terms and the normalised objective at p.
   PlacementScore score(const Vec3& p) const;
   double operator()(const Vec3& p) const { return score(p).objective; }
+
+  /// Installs (or, empty, removes) the filter score() consults first. The reference position
+  /// is not affected (it is computed by the constructor).
+  void set_filter(PlacementFilter filter) { filter_ = std::move(filter); }
+
+  /// Every robot's world TCP pose at the evaluation samples for placement p (robot order of
+  /// the cell): what score(p) asks the IK to reach.
+  std::vector<std::vector<Pose>> world_targets(const Vec3& p) const;
 
   const Vec3& reference() const noexcept { return reference_; }
   double datbdmm_reference() const noexcept { return datbdmm_ref_; }
@@ -65,6 +79,7 @@ class PlacementObjective {
   Vec3 reference_ = Vec3::Zero();
   double datbdmm_ref_ = 1.0;
   double gje_ref_ = 1.0;
+  PlacementFilter filter_;
 };
 
 /// Singularity margins from the cell's single margin angle: the wrist and elbow get the angle,

@@ -2,6 +2,7 @@
 
 #include "common/opw_kinematics.hpp"
 #include "common/workpiece.hpp"
+#include "host/map/reachability.hpp"
 #include "host/plan/cell_motion.hpp"
 #include "host/plan/joint_tracker.hpp"
 #include "host/plan/object_trajectory.hpp"
@@ -9,8 +10,10 @@
 #include "host/plan/time_law.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 
 namespace coweld::plan {
 
@@ -119,6 +122,34 @@ std::vector<Joints> straight_approach(const CellRobot& r, const Pose& at, const 
   return q;  // backed-off pose first, q_at last
 }
 
+// Per-robot reachability grids over the search box; the filter counts into rep.filtered
+// (the objective is copied into the search, so the count lives outside it).
+void install_reachability_filter(const CellModel& cell, const PlanOptions& opt, PlacementObjective& objective,
+                                 PlanReport& rep) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const std::vector<std::vector<Pose>> at_origin = objective.world_targets(Vec3::Zero());
+  auto maps = std::make_shared<std::vector<PlacementReachability>>();
+  for (std::size_t r = 0; r < cell.robots.size(); ++r) {
+    maps->push_back(placement_reachability(cell.robots[r].model, cell.robots[r].base, at_origin[r],
+                                           cell.planner.box.min, cell.planner.box.max, opt.reachability_resolution));
+  }
+  rep.reachability_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  long* filtered = &rep.filtered;
+  objective.set_filter([maps, filtered, &cell](const Vec3& p, PlacementScore& why) {
+    for (std::size_t r = 0; r < maps->size(); ++r) {
+      const int k = (*maps)[r].first_unreachable(p);
+      if (k >= 0) {
+        ++*filtered;
+        why.robot = cell.robots[r].name;
+        why.sample = k;
+        why.reason = "TCP position in a voxel of the reachability map without IK for its orientation";
+        return false;
+      }
+    }
+    return true;
+  });
+}
+
 }  // namespace
 
 Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
@@ -131,7 +162,8 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
   // 1. Initial welding position.
   Vec3 p;
   {
-    const PlacementObjective objective(cell);
+    PlacementObjective objective(cell);
+    if (!opt.position && opt.reachability_filter) install_reachability_filter(cell, opt, objective, rep);
     if (opt.position) {
       p = *opt.position;
       rep.evaluations = 1;
@@ -151,6 +183,7 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
       }
       p = sr.best;
       rep.evaluations = sr.evaluations;
+      objective.set_filter({});  // the final score below is the full evaluation
       rep.search_curve = sr.best_per_generation;
     }
     const PlacementScore sc = objective.score(p);

@@ -27,6 +27,13 @@ struct PlanOptions {
   std::optional<Vec3> position;       ///< skip the search, plan at this p
   int grid = 0;                       ///< > 0: brute-force grid of grid^3 nodes instead of the GA
   ProgressFn progress;                ///< search progress (generation or grid slice)
+  /// Before each search evaluation, look the required TCP positions up in per-robot
+  /// reachability grids (host/map/reachability.hpp, built once per plan over the search box)
+  /// and reject p at once when one falls in a voxel unreachable for its orientation. Voxel
+  /// centres stand for whole voxels, so a coarse grid can reject a feasible p near the edge of
+  /// the feasible region and change the search's path: off by default.
+  bool reachability_filter = false;
+  double reachability_resolution = 0.05;  ///< m, voxel edge of those grids
 };
 
 /// Where a plan failed: the robot, the sample (of the named phase) and the joint or constraint.
@@ -51,6 +58,8 @@ struct PlanReport {
   double objective = 0.0;
   double datbdmm = 0.0, fm = 0.0, gje = 0.0;
   long evaluations = 0;
+  long filtered = 0;                  ///< evaluations the reachability filter rejected at once
+  double reachability_seconds = 0.0;  ///< building the reachability grids
   std::vector<double> search_curve;  ///< best objective per generation (paper Fig. 8)
   std::size_t samples = 0;
   double duration = 0.0;         ///< s, home to home

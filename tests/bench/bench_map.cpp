@@ -1,16 +1,20 @@
 // The workspace map and the collision check on the paper cell: map build at 0.02 m and 0.01 m,
 // the checker's set-up (collision tree with unknown space filled, coarse grid), one exact
 // 3-robot check per sample (all pair classes), the bounded check of the whole paper job, and
-// a reachability map.
+// a reachability map; the point-cloud insertion rate of CellMap::insert_cloud against
+// OctoMap's own OcTree::insertPointCloud on the same synthetic scan of a box (100k points).
 #include "common/cell_file.hpp"
 #include "common/data_paths.hpp"
 #include "host/map/cell_check.hpp"
 #include "host/map/cell_map.hpp"
 #include "host/map/job_check.hpp"
+#include "host/map/point_cloud.hpp"
 #include "host/map/reachability.hpp"
 #include "host/plan/planner.hpp"
 
 #include <benchmark/benchmark.h>
+#include <cstdint>
+#include <octomap/OcTree.h>
 
 namespace {
 
@@ -89,6 +93,64 @@ void BM_ReachabilityWelder(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ReachabilityWelder)->Unit(benchmark::kMillisecond)->Iterations(1);
+
+// A 0.5 x 0.5 x 0.3 m box in the paper cell seen from 1.2 m up and to the side: 100k end
+// points on its three visible faces, rays ~1.0-1.8 m long (50-90 voxels at 0.02 m).
+const Vec3 kScanSensor(1.5, 0.0, 1.5);
+const PointCloud& box_scan() {
+  static const PointCloud cloud = scan_box(Vec3(0.3, -1.0, 0.2), Vec3(0.8, -0.5, 0.5), kScanSensor, 100000);
+  return cloud;
+}
+
+void BM_InsertCloudCellMap(benchmark::State& state) {
+  const PointCloud& cloud = box_scan();
+  for (auto _ : state) {
+    CellMap map(paper().bounds, kDefaultMapResolution);
+    map.insert_cloud(cloud, kScanSensor);
+    benchmark::DoNotOptimize(&map);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(cloud.size()));
+  state.counters["points"] = static_cast<double>(cloud.size());
+}
+BENCHMARK(BM_InsertCloudCellMap)->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// OctoMap alone: its own Pointcloud (built outside the timing, as a caller that already has
+// one would), a fresh tree, insertPointCloud with discretize = range(0) (CellMap uses 1).
+void BM_InsertCloudOctomap(benchmark::State& state) {
+  const PointCloud& cloud = box_scan();
+  octomap::Pointcloud scan;
+  for (const Vec3& p : cloud) scan.push_back(static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()));
+  const octomap::point3d origin(static_cast<float>(kScanSensor.x()), static_cast<float>(kScanSensor.y()),
+                                static_cast<float>(kScanSensor.z()));
+  const bool discretize = state.range(0) != 0;
+  for (auto _ : state) {
+    octomap::OcTree tree(kDefaultMapResolution);
+    tree.insertPointCloud(scan, origin, -1.0, false, discretize);
+    benchmark::DoNotOptimize(&tree);
+  }
+  state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(cloud.size()));
+}
+BENCHMARK(BM_InsertCloudOctomap)->Arg(1)->Arg(0)->ArgName("discretize")->Unit(benchmark::kMillisecond)->MinTime(2.0);
+
+// The reachability filter of the planner on the paper cell: the plan with it off and on
+// (evaluations, rejections, grid build time; the plan's time is the benchmark's).
+void BM_PlanReachabilityFilter(benchmark::State& state) {
+  plan::PlanOptions o;
+  o.reachability_filter = state.range(0) != 0;
+  for (auto _ : state) {
+    plan::PlanReport rep;
+    Job job = plan::plan_job(paper(), o, rep);
+    benchmark::DoNotOptimize(&job);
+    state.counters["evaluations"] = static_cast<double>(rep.evaluations);
+    state.counters["filtered"] = static_cast<double>(rep.filtered);
+    state.counters["grid_s"] = rep.reachability_seconds;
+    state.counters["px"] = rep.initial_position.x();
+    state.counters["py"] = rep.initial_position.y();
+    state.counters["pz"] = rep.initial_position.z();
+    state.counters["objective"] = rep.objective;
+  }
+}
+BENCHMARK(BM_PlanReachabilityFilter)->Arg(0)->Arg(1)->ArgName("filter")->Unit(benchmark::kMillisecond)->Iterations(2);
 
 }  // namespace
 

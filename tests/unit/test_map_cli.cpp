@@ -8,6 +8,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cstdio>
 #include <filesystem>
@@ -185,6 +186,53 @@ TEST(CliCheck, PlannedPaperJobAndAnObstacleInTheWay) {
   EXPECT_NE(mismatch.out.find("robot3"), std::string::npos) << mismatch.out;
   EXPECT_NE(mismatch.out.find(job.string()), std::string::npos) << mismatch.out;
   std::filesystem::remove(job);
+}
+
+TEST(CliCheck, JsonSummaryKeysWithAMapFile) {
+  // `coweld check JOB --map MAP.bt --json`: the cell from the job's header, the map from the
+  // file, and the summary keys {"collision_free", "min_clearance_m", "pairs"} next to the rest.
+  const auto job = temp("summary.job");
+  const auto map = temp("summary.bt");
+  ASSERT_EQ(run("plan paper -q --no-check -o " + job.string()).exit_code, 0);
+  ASSERT_EQ(run("map paper -o " + map.string()).exit_code, 0);
+  const CliRun c = run("check " + job.string() + " --map " + map.string() + " --every 25 --json", false);
+  ASSERT_TRUE(c.exit_code == 0 || c.exit_code == 1) << c.out;
+  const auto j = nlohmann::json::parse(c.out);
+  ASSERT_TRUE(j["collision_free"].is_boolean());
+  ASSERT_TRUE(j["min_clearance_m"].is_number());
+  ASSERT_TRUE(j["pairs"].is_array());
+  EXPECT_EQ(j["collision_free"].get<bool>(), c.exit_code == 0);
+  EXPECT_EQ(j["collision_free"].get<bool>(), j["ok"].get<bool>());  // the extra keys stay
+  EXPECT_EQ(j["map"].get<std::string>(), map.string());
+  EXPECT_EQ(j["cell"].get<std::string>(), "paper");
+  // The smallest clearance is the smallest of the per-class minima.
+  double lo = 1e9;
+  for (const auto& m : j["minimum"]) {
+    if (!m.is_null()) lo = std::min(lo, m["distance"].get<double>());
+  }
+  EXPECT_DOUBLE_EQ(j["min_clearance_m"].get<double>(), lo);
+  EXPECT_EQ(j["pairs"].empty(), j["collision_free"].get<bool>());
+  if (!j["collision_free"].get<bool>()) {
+    EXPECT_DOUBLE_EQ(j["min_clearance_m"].get<double>(), 0.0);
+  }
+
+  // A block round robot3's torch at home: not free, clearance 0, and the pair is named.
+  const auto cell = paper_variant(
+      "blocked_summary", "obstacles:\n",
+      "obstacles:\n  - {name: block, shape: box, position: [0.565, -0.75, 0.80], rpy_deg: [0, 0, 0], size: [0.1, 0.1, 0.1]}\n");
+  const CliRun b = run("check " + job.string() + " --cell " + cell.string() + " --every 100 --json", false);
+  EXPECT_EQ(b.exit_code, 1) << b.out;
+  const auto jb = nlohmann::json::parse(b.out);
+  EXPECT_FALSE(jb["collision_free"].get<bool>());
+  EXPECT_DOUBLE_EQ(jb["min_clearance_m"].get<double>(), 0.0);
+  bool named = false;
+  for (const auto& pr : jb["pairs"]) {
+    ASSERT_TRUE(pr.contains("class") && pr.contains("first") && pr.contains("second"));
+    named = named || (pr["class"] == "map" && pr["first"]["robot"] == "robot3" && pr["second"]["label"] == "map");
+  }
+  EXPECT_TRUE(named) << jb["pairs"].dump();
+  std::filesystem::remove(job);
+  std::filesystem::remove(map);
 }
 
 }  // namespace
