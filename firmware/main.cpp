@@ -192,14 +192,15 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
       if (run_for > 0.0 && std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= run_for) break;
     }
-    // Shutdown: stop along the path if moving, wait for standstill (10 s at most).
+    // Shutdown: the comms thread ends first (the command ring has one producer), then a stop
+    // along the path if the robots move, and a wait for standstill (10 s at most).
+    comms.stop();
     rt.controller().post(Command{CommandKind::stop, 0, 0});
     const auto t1 = std::chrono::steady_clock::now();
     while (is_moving(rt.controller().published_state()) &&
            std::chrono::steady_clock::now() - t1 < std::chrono::seconds(10)) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
-    comms.stop();
     rt.stop();
     std::printf("coweld-fw: stopped in %s after %llu cycles\n", to_string(rt.controller().published_state()),
                 static_cast<unsigned long long>(rt.controller().published_cycles()));
