@@ -1,6 +1,7 @@
 // `coweld busload` (host/cli/busload_commands.hpp) and the deployment scripts: the figures
 // against the closed form of the worst-case frame lengths written out here, the exit codes of
 // the real binary, and `tools/flash --dry-run` / `tools/preflight` as a user runs them.
+#include "temp_dir.hpp"
 #include "host/cli/busload_commands.hpp"
 #include "host/cli/cli_util.hpp"
 
@@ -53,23 +54,9 @@ nlohmann::json busload_json(const fs::path& config, std::optional<double> period
   return nlohmann::json::parse(out.str());
 }
 
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "coweld-busload-XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A TempDir named after this test file.
+struct TempDir : coweld::test::TempDir {
+  TempDir() : coweld::test::TempDir("coweld-busload") {}
 };
 
 // The paper-sim config with the heartbeats switched off, so that the closed form is exact.

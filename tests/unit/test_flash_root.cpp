@@ -4,6 +4,7 @@
 // etc/coweld, the manifest lists exactly the installed files; a tampered or missing file is
 // named by --verify; a newer installed version is refused without --force. The build tree's
 // bundle (cmake --install) where coweld-fw is built, and `systemd-analyze verify` of the unit.
+#include "temp_dir.hpp"
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -47,23 +48,9 @@ std::string slurp(const fs::path& p) {
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
 }
 
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "coweld-flash-XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A TempDir named after this test file.
+struct TempDir : coweld::test::TempDir {
+  TempDir() : coweld::test::TempDir("coweld-flash") {}
 };
 
 // A coweld-fw package of `version` with the files the real one has at the same paths.

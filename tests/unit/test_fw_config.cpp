@@ -2,6 +2,7 @@
 // written in them, and every kind of mistake fails with the file, the line and the key path.
 // The bus-load figures are checked against the closed form written out here, not against
 // common/can_bus_load.cpp's own code.
+#include "temp_dir.hpp"
 #include "common/data_paths.hpp"
 #include "common/yaml_reader.hpp"
 #include "firmware/fw_config.hpp"
@@ -28,28 +29,9 @@ constexpr double kCycleBits = kSyncBits + 6 * 2 * kPdoBits;     // 1435
 
 const double kCountsPerRad = std::ldexp(1.0, 20) / (2.0 * kPi);
 
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "coweld-fwcfg-XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-  fs::path write(const std::string& name, const std::string& text) const {
-    const fs::path p = path_ / name;
-    std::ofstream(p, std::ios::binary) << text;
-    return p;
-  }
-
- private:
-  fs::path path_;
+// A TempDir named after this test file.
+struct TempDir : coweld::test::TempDir {
+  TempDir() : coweld::test::TempDir("coweld-fwcfg") {}
 };
 
 fs::path shipped(const std::string& name) { return data_dir() / "controllers" / name; }

@@ -2,6 +2,7 @@
 // the probes of this machine against what the test finds itself (this is not a controller
 // board: no PREEMPT_RT kernel, no AF_CAN), an F/T sensor that answers (board/sim's simulated
 // EtherDAQ sensor on loopback) and one that does not, and the real binary's table and exit.
+#include "temp_dir.hpp"
 #include "board/sim/sim_ft_server.hpp"
 #include "firmware/preflight.hpp"
 
@@ -50,23 +51,9 @@ ShellRun sh(const std::string& cmd) {
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 
-class TempDir {
- public:
-  TempDir() {
-    std::string tmpl = (fs::temp_directory_path() / "coweld-preflight-XXXXXX").string();
-    if (mkdtemp(tmpl.data()) == nullptr) throw std::runtime_error("mkdtemp failed");
-    path_ = tmpl;
-  }
-  ~TempDir() {
-    std::error_code ec;
-    fs::remove_all(path_, ec);
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
+// A TempDir named after this test file.
+struct TempDir : coweld::test::TempDir {
+  TempDir() : coweld::test::TempDir("coweld-preflight") {}
 };
 
 // The shipped board config with a key next to it, as tools/flash installs it.
