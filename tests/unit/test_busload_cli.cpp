@@ -1,6 +1,7 @@
 // `coweld busload` (host/cli/busload_commands.hpp) and the deployment scripts: the figures
 // against the closed form of the worst-case frame lengths written out here, the exit codes of
 // the real binary, and `tools/flash --dry-run` / `tools/preflight` as a user runs them.
+#include "shell_run.hpp"
 #include "temp_dir.hpp"
 #include "host/cli/busload_commands.hpp"
 #include "host/cli/cli_util.hpp"
@@ -30,21 +31,8 @@ constexpr double kHeartbeatBitsPerS = 6 * 65 / 0.05;  // 6 drives, every 0.2 s /
 const fs::path kSource = fs::path(COWELD_DATA_DIR).parent_path();
 const fs::path kSimConfig = kSource / "data" / "controllers" / "paper-sim.yaml";
 
-struct ShellRun {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr
-};
-
-ShellRun sh(const std::string& cmd) {
-  ShellRun r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.out += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using coweld::test::ShellRun;
+using coweld::test::sh;
 
 std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
 

@@ -4,6 +4,7 @@
 // etc/coweld, the manifest lists exactly the installed files; a tampered or missing file is
 // named by --verify; a newer installed version is refused without --force. The build tree's
 // bundle (cmake --install) where coweld-fw is built, and `systemd-analyze verify` of the unit.
+#include "shell_run.hpp"
 #include "temp_dir.hpp"
 #include <gtest/gtest.h>
 
@@ -24,21 +25,8 @@ namespace fs = std::filesystem;
 const fs::path kSource = fs::path(COWELD_DATA_DIR).parent_path();
 const std::string kFlash = (kSource / "tools" / "flash").string();
 
-struct ShellRun {
-  int exit_code = -1;
-  std::string out;
-};
-
-ShellRun sh(const std::string& cmd) {
-  ShellRun r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.out += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using coweld::test::ShellRun;
+using coweld::test::sh;
 
 std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }

@@ -2,6 +2,7 @@
 // the probes of this machine against what the test finds itself (this is not a controller
 // board: no PREEMPT_RT kernel, no AF_CAN), an F/T sensor that answers (board/sim's simulated
 // EtherDAQ sensor on loopback) and one that does not, and the real binary's table and exit.
+#include "shell_run.hpp"
 #include "temp_dir.hpp"
 #include "board/sim/sim_ft_server.hpp"
 #include "firmware/preflight.hpp"
@@ -33,21 +34,8 @@ namespace fs = std::filesystem;
 
 const fs::path kSource = fs::path(COWELD_DATA_DIR).parent_path();
 
-struct ShellRun {
-  int exit_code = -1;
-  std::string out;
-};
-
-ShellRun sh(const std::string& cmd) {
-  ShellRun r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.out += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using coweld::test::ShellRun;
+using coweld::test::sh;
 
 bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
 

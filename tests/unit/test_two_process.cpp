@@ -8,6 +8,7 @@
 // a replayed command (an old sequence number) is rejected and counted; an unsigned start is
 // refused by the CLI; an unsigned stop is obeyed; SIGTERM shuts the controller down cleanly.
 #include "host/link/private_netns.hpp"
+#include "shell_run.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -29,21 +30,7 @@ namespace {
 
 constexpr int kSkip = 77;
 
-struct Run {
-  int rc = -1;
-  std::string out;
-};
-
-Run sh(const std::string& cmd) {
-  Run r;
-  FILE* p = ::popen((cmd + " 2>&1").c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), buf.size(), p) != nullptr) r.out += buf.data();
-  const int st = ::pclose(p);
-  r.rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  return r;
-}
+using coweld::test::sh;
 
 #define CHILD_CHECK(cond, what)                                   \
   do {                                                            \
@@ -54,8 +41,8 @@ Run sh(const std::string& cmd) {
   } while (0)
 
 nlohmann::json status(const std::string& coweld, const std::string& url) {
-  const Run r = sh(coweld + " status --json --wait 2 --lcm-url '" + url + "'");
-  if (r.rc != 0) return {};
+  const auto r = sh(coweld + " status --json --wait 2 --lcm-url '" + url + "'");
+  if (r.exit_code != 0) return {};
   try {
     return nlohmann::json::parse(r.out);
   } catch (...) {
@@ -85,10 +72,10 @@ int child(const fs::path& dir) {
   const std::string coweld = std::string(COWELD_BIN_DIR) + "/coweld";
   const std::string fw = COWELD_FW;
   const std::string d = dir.string();
-  CHILD_CHECK(sh(coweld + " key gen --out " + d + "/host").rc == 0, "key gen");
-  CHILD_CHECK(sh(coweld + " key gen --out " + d + "/other").rc == 0, "key gen other");
-  const Run plan = sh(coweld + " plan paper -q --no-check -o " + d + "/paper.job");
-  CHILD_CHECK(plan.rc == 0, "plan: " + plan.out);
+  CHILD_CHECK(sh(coweld + " key gen --out " + d + "/host").exit_code == 0, "key gen");
+  CHILD_CHECK(sh(coweld + " key gen --out " + d + "/other").exit_code == 0, "key gen other");
+  const auto plan = sh(coweld + " plan paper -q --no-check -o " + d + "/paper.job");
+  CHILD_CHECK(plan.exit_code == 0, "plan: " + plan.out);
   // The controller, as its own process (as fast as the CPU allows: --sim-speed 0).
   const std::string fw_cmd = fw + " --board sim --config " + std::string(COWELD_DATA_DIR) +
                              "/controllers/paper-sim.yaml --host-key " + d + "/host.pub --lcm-url '" + url +
@@ -104,14 +91,14 @@ int child(const fs::path& dir) {
   CHILD_CHECK(wait_state(coweld, url, "Idle", 20.0) == "Idle", "controller did not reach Idle");
 
   // A job signed with a key the controller does not hold: rejected, with the reason.
-  const Run forged = sh(coweld + " upload " + d + "/paper.job --key " + d + "/other.key --lcm-url '" + url + "'");
-  CHILD_CHECK(forged.rc != 0 && forged.out.find("signature") != std::string::npos, "forged upload: " + forged.out);
+  const auto forged = sh(coweld + " upload " + d + "/paper.job --key " + d + "/other.key --lcm-url '" + url + "'");
+  CHILD_CHECK(forged.exit_code != 0 && forged.out.find("signature") != std::string::npos, "forged upload: " + forged.out);
   // An unsigned start never leaves the CLI.
-  const Run unsigned_start = sh(coweld + " start --lcm-url '" + url + "'");
-  CHILD_CHECK(unsigned_start.rc == 2, "unsigned start: " + unsigned_start.out);
+  const auto unsigned_start = sh(coweld + " start --lcm-url '" + url + "'");
+  CHILD_CHECK(unsigned_start.exit_code == 2, "unsigned start: " + unsigned_start.out);
 
-  const Run up = sh(coweld + " upload " + d + "/paper.job --key " + d + "/host.key --lcm-url '" + url + "'");
-  CHILD_CHECK(up.rc == 0, "upload: " + up.out);
+  const auto up = sh(coweld + " upload " + d + "/paper.job --key " + d + "/host.key --lcm-url '" + url + "'");
+  CHILD_CHECK(up.exit_code == 0, "upload: " + up.out);
   CHILD_CHECK(wait_state(coweld, url, "JobLoaded", 10.0) == "JobLoaded", "job not loaded");
   // Replay: put the sequence file back, so the next start reuses an old number.
   std::string seq_before;
@@ -119,20 +106,20 @@ int child(const fs::path& dir) {
     std::ifstream f(dir / "host.key.seq");
     std::getline(f, seq_before);
   }
-  CHILD_CHECK(sh(coweld + " start --key " + d + "/host.key --lcm-url '" + url + "'").rc == 0, "start");
+  CHILD_CHECK(sh(coweld + " start --key " + d + "/host.key --lcm-url '" + url + "'").exit_code == 0, "start");
   CHILD_CHECK(wait_state(coweld, url, "Done", 120.0) == "Done", "job did not reach Done");
   {
     std::ofstream f(dir / "host.key.seq", std::ios::trunc);
     f << seq_before << "\n";
   }
-  CHILD_CHECK(sh(coweld + " start --key " + d + "/host.key --lcm-url '" + url + "'").rc == 0, "replayed start sent");
+  CHILD_CHECK(sh(coweld + " start --key " + d + "/host.key --lcm-url '" + url + "'").exit_code == 0, "replayed start sent");
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   const auto s = status(coweld, url);
   CHILD_CHECK(!s.is_null() && s.value("state", "") == "Done", "a replayed start must not start the job again");
   CHILD_CHECK(s.value("link_replayed", 0) >= 1, "replay not counted: " + s.dump());
   CHILD_CHECK(s.value("link_forged", 0) + s.value("link_unsigned", 0) + 0 >= 0, "counters");
   // An unsigned stop is always obeyed (a no-op in Done, but accepted).
-  CHILD_CHECK(sh(coweld + " stop --lcm-url '" + url + "'").rc == 0, "unsigned stop");
+  CHILD_CHECK(sh(coweld + " stop --lcm-url '" + url + "'").exit_code == 0, "unsigned stop");
 
   ::kill(fw_pid, SIGTERM);
   for (int i = 0; i < 100; ++i) {
