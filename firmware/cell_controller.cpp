@@ -51,7 +51,6 @@ CellController::CellController(const ControllerConfig& config, board::BoardIo& i
   for (int r = 0; r < nr_; ++r) {
     const ControllerRobot& rc = config.robots[static_cast<std::size_t>(r)];
     if (rc.model == nullptr || rc.bus == nullptr) throw std::runtime_error("controller: robot " + rc.name + " has no model or bus");
-    models_.push_back(rc.model);
     auto m = std::make_unique<CanopenMaster>();
     const CanopenStatus st = m->configure(rc.can, *rc.bus);
     if (st != CanopenStatus::kOk) {
@@ -82,7 +81,7 @@ CellController::CellController(const ControllerConfig& config, board::BoardIo& i
   lim.drive_timeout_cycles = config.drive_timeout_cycles;
   lim.overrun_limit = config.overrun_limit;
   for (int r = 0; r < nr_; ++r) {
-    set_robot_limits(lim, r, models_[static_cast<std::size_t>(r)]->limits, config.speed_factor,
+    set_robot_limits(lim, r, config.robots[static_cast<std::size_t>(r)].model->limits, config.speed_factor,
                      Joints::Constant(config.following_window));
     lim.ft_robot[static_cast<std::size_t>(r)] = static_cast<std::int16_t>(r);
   }
@@ -129,10 +128,11 @@ bool CellController::admit(std::uint8_t slot, const JobView& view, char* why, st
     m.tool = to_pose(jr.tool);
     job_model_ptrs_[slot][static_cast<std::size_t>(r)] = &m;
   }
-  JobProgram probe;
+  // The program is built here, once; the RT thread takes it with the slot (the store's
+  // pending flag publishes both).
   char reason[160] = {};
   if (!make_job_program(view, std::span<const RobotModel* const>(job_model_ptrs_[slot].data(), static_cast<std::size_t>(nr_)),
-                        mode_of(view.control().mode), probe, reason, sizeof reason)) {
+                        mode_of(view.control().mode), slot_programs_[slot], reason, sizeof reason)) {
     return fail(reason);
   }
   if (!store_.stage(slot, view)) return fail("job store: the view does not point into the staging buffer");
@@ -186,7 +186,7 @@ void CellController::read_inputs(double now) noexcept {
 
 GuardInputs CellController::guards() const noexcept {
   GuardInputs g;
-  g.job_valid = pending_ok_;
+  g.job_valid = load_slot_ != kNoSlot && store_.staged(load_slot_) != nullptr;
   bool ready = all_operational(masters_);
   bool faulted = false;
   for (const auto& m : masters_) faulted = faulted || m->faulted();
@@ -208,7 +208,7 @@ bool CellController::at_job_start() const noexcept {
 
 Transition CellController::fire(const Event& e) noexcept {
   const Transition t = machine_.step(e, guards());
-  if (t.accepted()) apply(t, e);
+  if (t.accepted()) apply(t);
   return t;
 }
 
@@ -225,19 +225,11 @@ void CellController::handle_commands() noexcept {
       case CommandKind::reset: e = Event::of(EventId::reset); break;
       case CommandKind::estop: e = Event::estop_of(make_fault(FaultKind::estop_command, cycles_)); break;
     }
-    pending_ok_ = false;
-    if (c.kind == CommandKind::load) {
-      load_slot_ = c.job_slot;
-      const JobView* v = store_.staged(c.job_slot);
-      pending_ok_ = v != nullptr && c.job_slot <= 1 &&
-                    make_job_program(*v,
-                                     std::span<const RobotModel* const>(job_model_ptrs_[c.job_slot].data(),
-                                                                        static_cast<std::size_t>(nr_)),
-                                     mode_of(v->control().mode), pending_program_, nullptr, 0);
-    }
+    // A staged slot passed admit() on the comms thread: that is the job_valid verdict.
+    load_slot_ = c.kind == CommandKind::load ? c.job_slot : kNoSlot;
     const Transition t = fire(e);
     if (c.kind == CommandKind::load && !t.accepted()) store_.refuse(c.job_slot);
-    pending_ok_ = false;
+    load_slot_ = kNoSlot;
     status_value_.last_command_id = c.id;
     status_value_.last_command = c.kind;
     status_value_.last_result = t.accepted() ? CommandResult::accepted
@@ -247,7 +239,6 @@ void CellController::handle_commands() noexcept {
 }
 
 void CellController::internal_events(double now) noexcept {
-  const State s = machine_.state();
   // Bus faults first: they decide what else can happen this cycle.
   if (!master_fault_posted_) {
     for (int r = 0; r < nr_; ++r) {
@@ -292,7 +283,6 @@ void CellController::internal_events(double now) noexcept {
     default:
       break;
   }
-  (void)s;
 }
 
 void CellController::stop_along_path() noexcept {
@@ -311,8 +301,7 @@ void CellController::halt_motion() noexcept {
   arc_ = false;
 }
 
-void CellController::apply(const Transition& t, const Event& e) noexcept {
-  (void)e;
+void CellController::apply(const Transition& t) noexcept {
   switch (t.action) {
     case Action::none:
     case Action::latch_fault:
@@ -325,7 +314,7 @@ void CellController::apply(const Transition& t, const Event& e) noexcept {
     case Action::activate_job:
       if (store_.activate(load_slot_)) {
         job_ = store_.active();
-        program_ = pending_program_;
+        program_ = slot_programs_[load_slot_];
         pipeline_.configure(program_.pipeline);
         SafetyLimits lim = supervisor_.limits();
         const JobControl c = job_->control();
@@ -592,7 +581,6 @@ void CellController::publish(const CycleInfo& info) noexcept {
   put(t.external_error, out_.terms.outer_error);
   put(t.object_offset, out_.outer_offset);
   t.latency_ns = static_cast<double>(info.latency_ns);
-  t.compute_ns = 0.0;
   if (!telemetry_.try_push(t)) ++telemetry_dropped_;
 
   ControllerStatus& st = status_value_;

@@ -135,7 +135,7 @@ class CellController {
   void read_inputs(double now) noexcept;
   void handle_commands() noexcept;
   void internal_events(double now) noexcept;
-  void apply(const Transition& t, const Event& e) noexcept;
+  void apply(const Transition& t) noexcept;
   Transition fire(const Event& e) noexcept;
   GuardInputs guards() const noexcept;
   void run_path() noexcept;
@@ -153,11 +153,11 @@ class CellController {
   board::BoardIo& io_;
   JobStore& store_;
   int nr_ = 0;
-  std::vector<const RobotModel*> models_;  // start-up; read-only afterwards
   // Per job slot: the controller's models with the job's tools (written by admit() while the
   // slot is staging, read by the RT thread once it is active).
   std::array<std::array<RobotModel, kMaxCellRobots>, 2> job_models_{};
   std::array<std::array<const RobotModel*, kMaxCellRobots>, 2> job_model_ptrs_{};
+  std::array<JobProgram, 2> slot_programs_{};  // likewise: the program admit() built
   std::vector<std::unique_ptr<CanopenMaster>> masters_;
   std::vector<std::unique_ptr<FtSensorDriver>> fts_;
   StateMachine machine_;
@@ -200,9 +200,7 @@ class CellController {
   bool master_fault_posted_ = false;  // a bus fault was posted (until reset)
   bool condition_active_ = false;
   bool joints_armed_ = false;         // joint checks armed (every axis has reported)     // the supervisor reported a cause this cycle
-  bool pending_ok_ = false;           // the load being handled passed make_job_program
-  std::uint8_t load_slot_ = kNoSlot;
-  JobProgram pending_program_;
+  std::uint8_t load_slot_ = kNoSlot;  // the slot of the load command being handled
   PipelineSetpoint sp_;
   PipelineMeasurement meas_;
   PipelineOutput out_;

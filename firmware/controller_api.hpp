@@ -73,8 +73,7 @@ struct TelemetrySample {
   Values6 object_offset{};                          // outer loop correction [position; rotation vector]
   bool closed_chain = false;  // force control on
   bool arc = false;
-  double latency_ns = 0.0;
-  double compute_ns = 0.0;
+  double latency_ns = 0.0;  // this cycle's wake-up latency (its compute time is in the status)
 };
 
 /// The latest status (published every cycle).

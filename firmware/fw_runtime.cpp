@@ -90,7 +90,7 @@ FwRuntime::FwRuntime(const FwConfig& config, const RuntimeOptions& options) : co
       if (fr.can.kind != CanKind::inproc) {
         throw std::runtime_error(config_.file.string() + ": robot " + fr.name + ": the sim board needs can kind inproc");
       }
-      auto bus = std::make_shared<InprocCanBus>();
+      auto bus = std::make_unique<InprocCanBus>();
       cc.robots[r].bus = &bus->master();
       sim::SimBoardRobot sr;
       sr.setup = setups[static_cast<std::size_t>(cr - cell.robots.data())];
@@ -108,18 +108,18 @@ FwRuntime::FwRuntime(const FwConfig& config, const RuntimeOptions& options) : co
         sr.ft_counts_per_torque = fr.ft->counts_per_torque;
       }
       bc.robots.push_back(std::move(sr));
-      keep_.push_back(bus);
+      inproc_buses_.push_back(std::move(bus));
     }
-    sim_board_holder_ = std::make_shared<sim::SimCellBoard>(bc);
-    sim_board_ = sim_board_holder_.get();
+    sim_board_owned_ = std::make_unique<sim::SimCellBoard>(bc);
+    sim::SimCellBoard* const sim_board = sim_board_owned_.get();
     for (std::size_t r = 0; r < nr; ++r) {
       if (cc.robots[r].has_ft && cc.robots[r].ft.port == 0) {
         cc.robots[r].ft.address = "127.0.0.1";
-        cc.robots[r].ft.port = sim_board_->ft_port(static_cast<int>(r));
+        cc.robots[r].ft.port = sim_board->ft_port(static_cast<int>(r));
       }
     }
-    clock_ = sim_board_;
-    io_ = sim_board_;
+    clock_ = sim_board;
+    io_ = sim_board;
   } else {
     if (!options.linux_io_absent_ok) {
       throw std::runtime_error(

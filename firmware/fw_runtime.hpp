@@ -28,6 +28,9 @@
 #include <thread>
 #include <vector>
 
+namespace coweld {
+class InprocCanBus;
+}
 namespace coweld::sim {
 class SimCellBoard;
 }
@@ -68,19 +71,18 @@ class FwRuntime {
   Executive& executive() noexcept { return *executive_; }
   board::BoardClock& clock() noexcept { return *clock_; }
   /// The simulated cell (sim board only, else nullptr).
-  sim::SimCellBoard* sim_board() noexcept { return sim_board_; }
+  sim::SimCellBoard* sim_board() noexcept { return sim_board_owned_.get(); }
   const CellModel* sim_cell() const noexcept { return sim_cell_.get(); }
 
  private:
   FwConfig config_;
   RuntimeOptions options_;
-  std::vector<std::unique_ptr<CanBus>> master_buses_;   // linux: owned buses
-  std::vector<std::shared_ptr<void>> keep_;             // in-process bus pairs etc.
+  std::vector<std::unique_ptr<CanBus>> master_buses_;          // linux: SocketCAN / UDP buses
+  std::vector<std::unique_ptr<InprocCanBus>> inproc_buses_;    // sim: both ends of each bus
   std::unique_ptr<CellModel> sim_cell_;
-  std::unique_ptr<board::BoardClock> owned_clock_;
-  std::unique_ptr<board::BoardIo> owned_io_;
-  std::shared_ptr<sim::SimCellBoard> sim_board_holder_;
-  sim::SimCellBoard* sim_board_ = nullptr;
+  std::unique_ptr<board::BoardClock> owned_clock_;  // linux
+  std::unique_ptr<board::BoardIo> owned_io_;        // linux
+  std::unique_ptr<sim::SimCellBoard> sim_board_owned_;
   board::BoardClock* clock_ = nullptr;
   board::BoardIo* io_ = nullptr;
   std::unique_ptr<JobStore> store_;

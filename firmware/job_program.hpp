@@ -2,9 +2,9 @@
 // What the controller derives from a job when it becomes active: the control pipeline's
 // configuration (bases, grasps and gains from the job, kinematic models from the controller's
 // configuration), the phase boundaries and the desired internal-force profile from its
-// events. make_job_program is noexcept and allocation-free, so the RT thread runs it at the
-// swap; the comms thread runs the same function beforehand, at admission, so a job that would
-// fail here is refused before it is staged.
+// events. make_job_program is noexcept and allocation-free; the comms thread runs it when it
+// admits a job (CellController::admit), so a job that would fail here is refused before it is
+// staged, and the RT thread only copies the result at the swap.
 //
 // Phases (sample indices, from the events):
 //   approach [0, grasp)   grasp [grasp, arc_on)   weld [arc_on, arc_off)

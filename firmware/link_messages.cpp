@@ -92,7 +92,6 @@ void to_lcm(const TelemetrySample& s, std::int32_t decimation, coweld_lcm::telem
   out.closed_chain = s.closed_chain ? 1 : 0;
   out.arc = s.arc ? 1 : 0;
   out.latency_ns = s.latency_ns;
-  out.compute_ns = s.compute_ns;
 }
 
 }  // namespace coweld::fw

@@ -77,13 +77,13 @@ RunMetrics run_metrics(const RunLog& log, const std::vector<std::string>& names)
       }
     }
   }
-  std::vector<int> rows;
   for (int r = 0; r < nr; ++r) {
     if (transfer[static_cast<std::size_t>(r)]) {
-      rows.push_back(r);
+      m.transfer_rows.push_back(r);
       m.transfer_names.push_back(name_of(names, r));
     }
   }
+  const std::vector<int>& rows = m.transfer_rows;
   std::vector<Acc> acc(rows.size());
   Acc ext, obj;
   double weld_start = -1.0;
@@ -236,22 +236,9 @@ std::vector<fs::path> write_run_report(const RunLog& log, const RunMetrics& m, c
   png("internal_force_error.png", "Internal force error |f(h_Ir - h_Id)| per transfer robot, as the controller measures it");
   gp << "set ylabel 'N'\nplot ";
   bool first = true;
-  for (std::size_t i = 0; i < m.transfer_names.size(); ++i) {
-    // transfer robot i is the i-th row with an internal error; find its column
-    int row = -1, seen = -1;
-    for (int r = 0; r < nr && row < 0; ++r) {
-      bool any = false;
-      for (const auto& t : log.telemetry) {
-        if (t.closed_chain && r < t.robot_count && is_transfer_row(t, r)) {
-          any = true;
-          break;
-        }
-      }
-      if (any && ++seen == static_cast<int>(i)) row = r;
-    }
-    if (row < 0) continue;
-    gp << (first ? "" : ", ") << "'" << csv.string() << "' every ::1 using 2:($4 > 0 ? $" << 6 + row << " : 1/0) with lines title '"
-       << m.transfer_names[i] << "'";
+  for (std::size_t i = 0; i < m.transfer_rows.size(); ++i) {
+    gp << (first ? "" : ", ") << "'" << csv.string() << "' every ::1 using 2:($4 > 0 ? $" << 6 + m.transfer_rows[i]
+       << " : 1/0) with lines title '" << m.transfer_names[i] << "'";
     first = false;
   }
   if (first) gp << "0 title 'no closed chain'";

@@ -34,7 +34,8 @@ struct RunLog {
 RunLog read_run_log(const std::filesystem::path& file);
 
 struct RunMetrics {
-  std::vector<std::string> transfer_names;  // "robot1", ... by index
+  std::vector<std::string> transfer_names;  // "robot1", ... of each transfer robot
+  std::vector<int> transfer_rows;           // its row (robot index) in the telemetry
   std::vector<double> internal_rms;  // N, per transfer robot
   std::vector<double> internal_max;
   double external_rms = 0.0;

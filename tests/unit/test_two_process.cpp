@@ -117,7 +117,7 @@ int child(const fs::path& dir) {
   const auto s = status(coweld, url);
   CHILD_CHECK(!s.is_null() && s.value("state", "") == "Done", "a replayed start must not start the job again");
   CHILD_CHECK(s.value("link_replayed", 0) >= 1, "replay not counted: " + s.dump());
-  CHILD_CHECK(s.value("link_forged", 0) + s.value("link_unsigned", 0) + 0 >= 0, "counters");
+  CHILD_CHECK(s.value("link_forged", 0) >= 1, "the forged upload is not counted: " + s.dump());
   // An unsigned stop is always obeyed (a no-op in Done, but accepted).
   CHILD_CHECK(sh(coweld + " stop --lcm-url '" + url + "'").exit_code == 0, "unsigned stop");
 
