@@ -12,6 +12,7 @@
 
 #include <sodium.h>
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -36,6 +37,7 @@ struct PlanOpts {
   bool quiet = false;
   bool no_check = false;     // skip the collision check of the finished job
   std::size_t check_every = 1;
+  double search_clearance = 0.02;
 };
 
 std::array<std::uint8_t, kJobDigestSize> file_digest(const std::filesystem::path& path) {
@@ -54,6 +56,28 @@ std::string hex(std::span<const std::uint8_t> b) {
   return s.str();
 }
 
+void print_moves(std::ostream& out, const plan::PlanReport& rep, const CellModel& cell, const char* indent) {
+  for (const auto& m : rep.moves) {
+    if (m.tried == 0) continue;
+    out << indent << "moves         " << m.phase << ":";
+    for (std::size_t r = 0; r < m.paths.size() && r < cell.robots.size(); ++r) {
+      out << " " << cell.robots[r].name << " " << m.paths[r] << (r + 1 < m.paths.size() ? "," : "");
+    }
+    out << " (" << m.tried << " combination" << (m.tried == 1 ? "" : "s") << " checked";
+    if (!m.collision.empty()) out << "; none clear, straight: " << m.collision;
+    out << ")\n";
+  }
+}
+
+nlohmann::json moves_json(const plan::PlanReport& rep) {
+  nlohmann::json j = nlohmann::json::array();
+  for (const auto& m : rep.moves) {
+    j.push_back({{"phase", m.phase}, {"paths", m.paths}, {"tried", m.tried},
+                 {"collision", m.collision.empty() ? nlohmann::json(nullptr) : nlohmann::json(m.collision)}});
+  }
+  return j;
+}
+
 void run_plan(const PlanOpts& o) {
   if (sodium_init() < 0) throw std::runtime_error("libsodium failed to initialise");
   const auto cell_path = resolve_cell_file(o.cell);
@@ -66,6 +90,14 @@ void run_plan(const PlanOpts& o) {
     po.position = Vec3(o.position[0], o.position[1], o.position[2]);
   }
   if (!o.quiet && !o.position.size()) po.progress = make_progress(o.grid > 0 ? "grid" : "GA");
+  // The map serves the search and the moves around the weld (collision-aware planning) and the
+  // check of the finished job. --no-check plans without collisions, as before they existed.
+  std::optional<CellMap> map;
+  if (!o.no_check) {
+    map.emplace(CellMap::from_cell(cell));
+    po.collision_map = &*map;
+    po.search_clearance = o.search_clearance;
+  }
   plan::PlanReport rep;
   Job job;
   try {
@@ -75,8 +107,19 @@ void run_plan(const PlanOpts& o) {
       const auto& f = e.failure;
       nlohmann::json j = {{"feasible", false}, {"robot", f.robot}, {"phase", f.phase}, {"sample", f.sample},
                           {"joint", f.joint >= 0 ? nlohmann::json(f.joint + 1) : nlohmann::json(nullptr)},
-                          {"constraint", f.constraint}, {"message", f.message()}};
+                          {"constraint", f.constraint}, {"message", f.message()},
+                          {"collision_rejected", rep.collision_rejected}, {"collision_pairs", rep.collision_pairs}};
       std::cout << j.dump() << "\n";
+    } else if (rep.collision_rejected > 0) {
+      // What stood in the way: the pairs that made the search reject positions, most first.
+      std::vector<std::pair<long, std::string>> by_count;
+      for (const auto& [pair, n] : rep.collision_pairs) by_count.emplace_back(n, pair);
+      std::sort(by_count.rbegin(), by_count.rend());
+      std::cerr << "search: " << rep.collision_rejected << " of " << rep.evaluations
+                << " evaluated positions rejected for collisions at the evaluation samples:\n";
+      for (std::size_t i = 0; i < std::min<std::size_t>(by_count.size(), 8); ++i) {
+        std::cerr << "  " << std::setw(6) << by_count[i].first << "  " << by_count[i].second << "\n";
+      }
     }
     throw;
   }
@@ -85,14 +128,14 @@ void run_plan(const PlanOpts& o) {
   // failure of the plan (exit 1) and no job file is written.
   std::optional<JobCheckReport> check;
   if (!o.no_check) {
-    const CellMap map = CellMap::from_cell(cell);
-    check = check_job(job, cell, map, o.check_every);
+    check = check_job(job, cell, *map, o.check_every);
     if (check->collision()) {
       if (o.json) {
         nlohmann::json j = {{"feasible", false}, {"phase", "collision check"}, {"check", check_json(*check)},
-                            {"message", describe(*check->first_collision, cell.collision)}};
+                            {"moves", moves_json(rep)}, {"message", describe(*check->first_collision, cell.collision)}};
         std::cout << j.dump() << "\n";
       } else {
+        print_moves(std::cerr, rep, cell, "plan:  ");
         print_check(std::cerr, *check, cell.collision, "check: ");
       }
       throw std::runtime_error("the planned job collides (--no-check writes it anyway): " +
@@ -110,11 +153,14 @@ void run_plan(const PlanOpts& o) {
                               {"fm", rep.fm},
                               {"gje", rep.gje},
                               {"evaluations", rep.evaluations},
+                              {"collision_rejected", rep.collision_rejected},
+                              {"collision_pairs", rep.collision_pairs},
                               {"samples", rep.samples},
                               {"duration_s", rep.duration},
                               {"weld_duration_s", rep.weld_duration},
                               {"speed_stretch", rep.speed_stretch},
                               {"phases", phases},
+                              {"moves", moves_json(rep)},
                               {"check", check ? check_json(*check) : nlohmann::json(nullptr)},
                               {"job", o.output}};
     std::cout << j.dump() << "\n";
@@ -125,13 +171,18 @@ void run_plan(const PlanOpts& o) {
             << " " << fixed(rep.initial_position.z(), 4) << " m  (frame o in w)\n"
             << "objective     " << rep.objective << "  (DATBDMM " << rep.datbdmm << " m^2, FM " << rep.fm
             << ", GJE " << rep.gje << " rad^2)\n"
-            << "evaluations   " << rep.evaluations << "\n"
+            << "evaluations   " << rep.evaluations;
+  if (rep.collision_rejected > 0) {
+    std::cout << " (" << rep.collision_rejected << " rejected for collisions, first: " << rep.collision_example << ")";
+  }
+  std::cout << "\n"
             << "samples       " << rep.samples << " at " << job.header.period * 1e3 << " ms: " << fixed(rep.duration, 2)
             << " s home to home, " << fixed(rep.weld_duration, 2) << " s welding";
   if (rep.speed_stretch > 1.0) std::cout << " (travel slowed by " << fixed(rep.speed_stretch, 3) << "x for the joint limits)";
   std::cout << "\nphases       ";
   for (const auto& p : rep.phases) std::cout << " " << p.name << " " << p.first << "-" << p.last;
   std::cout << "\n";
+  print_moves(std::cout, rep, cell, "");
   if (check) {
     print_check(std::cout, *check, cell.collision);
   } else {
@@ -228,6 +279,9 @@ void add_plan_commands(CLI::App& app) {
   plan->add_flag("--json", po->json, "Print the result as JSON");
   plan->add_flag("-q,--quiet", po->quiet, "No progress output");
   plan->add_flag("--no-check", po->no_check, "Write the job without the collision check (coweld check)");
+  plan->add_option("--search-clearance", po->search_clearance,
+                   "Extra clearance the position search asks of the weld at its evaluation samples (m, default 0.02)")
+      ->check(CLI::Range(0.0, 0.5));
   plan->add_option("--check-every", po->check_every, "Collision-check every Nth sample (and the last; default 1)")
       ->check(CLI::PositiveNumber);
   plan->callback([po] { run_plan(*po); });

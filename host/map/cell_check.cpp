@@ -135,6 +135,16 @@ std::vector<PosedCapsule> CellChecker::shapes(std::size_t r, const Joints& q) co
 }
 
 SampleClearance CellChecker::check(const std::vector<Joints>& q, const Pose& object, const ClassBounds& bounds) const {
+  return check_impl(q, object, bounds, nullptr);
+}
+
+SampleClearance CellChecker::check(const std::vector<Joints>& q, const Pose& object, const ClassBounds& bounds,
+                                   CheckMemory& memory) const {
+  return check_impl(q, object, bounds, &memory);
+}
+
+SampleClearance CellChecker::check_impl(const std::vector<Joints>& q, const Pose& object, const ClassBounds& bounds,
+                                        CheckMemory* mem) const {
   if (q.size() != robots_.size()) {
     throw std::runtime_error("collision check: " + std::to_string(q.size()) + " configurations for " +
                              std::to_string(robots_.size()) + " robots");
@@ -151,6 +161,27 @@ SampleClearance CellChecker::check(const std::vector<Joints>& q, const Pose& obj
 
   std::vector<std::vector<PosedCapsule>> shape(robots_.size());
   for (std::size_t r = 0; r < robots_.size(); ++r) shape[r] = shapes(r, q[r]);
+
+  // The memory (CheckMemory): a pair is skipped when its remembered lower bound, less how far
+  // its shape has moved since, still meets what the class needs.
+  using Entry = CheckMemory::Entry;
+  if (mem != nullptr && mem->shape_.size() != robots_.size()) {
+    mem->shape_.assign(robots_.size(), {});
+    for (std::size_t r = 0; r < robots_.size(); ++r) mem->shape_[r].assign(shape[r].size(), {});
+  }
+  const double tol = mem != nullptr ? mem->tolerance_ : 0.0;
+  const double slack = mem != nullptr ? mem->slack_ : 0.0;
+  const auto provably_far = [&](const Entry& e, const Vec3& a, const Vec3& b, double need, double m) {
+    if (!e.valid || !std::isfinite(need)) return false;
+    const double moved = std::max((a - e.p0).norm(), (b - e.p1).norm());
+    return e.bound - moved >= std::max(need - tol, m);
+  };
+  const auto remember = [](Entry& e, double lower_bound, const Vec3& a, const Vec3& b) {
+    e.valid = true;
+    e.bound = lower_bound;
+    e.p0 = a;
+    e.p1 = b;
+  };
 
   // Capsule pairs are cheap: measure them all, build the labelled result only when closer.
   const auto pair = [](Clearance& b, const PosedCapsule& x, const PosedCapsule& y, double m) {
@@ -171,28 +202,102 @@ SampleClearance CellChecker::check(const std::vector<Joints>& q, const Pose& obj
 
   // The map: a capsule's exact distance is only needed below the class's best so far.
   for (std::size_t r = 0; r < robots_.size(); ++r) {
-    for (const auto& c : shape[r]) {
+    for (std::size_t i = 0; i < shape[r].size(); ++i) {
+      const PosedCapsule& c = shape[r][i];
       if (c.link == 0) continue;
-      keep(map_best, impl_->map.clearance_below(c, std::min(bound(PairClass::map), map_best.distance), margin));
+      const double below = std::min(bound(PairClass::map), map_best.distance);
+      if (mem == nullptr) {
+        keep(map_best, impl_->map.clearance_below(c, below, margin));
+        continue;
+      }
+      Entry& e = mem->shape_[r][i][0];
+      const double need = std::max(below, margin);
+      if (provably_far(e, c.p0, c.p1, need, margin)) {
+        ++mem->skipped;
+        continue;
+      }
+      ++mem->measured;
+      if (std::isfinite(need)) {
+        PosedCapsule big = c;
+        big.radius += need + slack;
+        if (impl_->map.clear_of(fcl_capsule(big))) {
+          remember(e, need + slack, c.p0, c.p1);
+          continue;
+        }
+      }
+      Clearance cl = impl_->map.clearance_below(c, below, margin);
+      remember(e, std::isfinite(cl.distance) ? cl.distance : need, c.p0, c.p1);
+      keep(map_best, std::move(cl));
     }
   }
 
   // The workpiece.
-  for (const auto& pipe : impl_->pipes) {
+  const Pose object_inv = object.inverse();
+  for (std::size_t p = 0; p < impl_->pipes.size(); ++p) {
+    const PipeSolid& pipe = impl_->pipes[p];
     const Pose centre = object * pipe.centre;
     const Object solid = cylinder_object(centre, pipe.radius, pipe.length);
     const double sphere = std::hypot(pipe.radius, 0.5 * pipe.length);  // bounding sphere
     const Vec3 c0 = centre.translation();
     for (std::size_t r = 0; r < robots_.size(); ++r) {
-      for (const auto& c : shape[r]) {
+      for (std::size_t i = 0; i < shape[r].size(); ++i) {
+        const PosedCapsule& c = shape[r][i];
         if (robots_[r].grips && (c.link == kToolLink || c.link == impl_->last_link[r])) continue;
         const double limit = std::max(std::min(bound(PairClass::workpiece), wp_best.distance), wmargin);
+        // Relative to the pipe: the capsule's ends in the object frame.
+        Entry* e = mem != nullptr ? &mem->shape_[r][i][1 + p] : nullptr;
+        const Vec3 a = object_inv * c.p0, b = object_inv * c.p1;
+        if (e != nullptr && provably_far(*e, a, b, limit, wmargin)) {
+          ++mem->skipped;
+          continue;
+        }
         // Cheap lower bound first: the capsule against the pipe's bounding sphere.
-        if (segment_distance(c.p0, c.p1, c0, c0) - c.radius - sphere >= limit) continue;
-        keep(wp_best, fcl_clearance(fcl_capsule(c), solid, c.label(), pipe.label, wmargin));
+        const double lower = segment_distance(c.p0, c.p1, c0, c0) - c.radius - sphere;
+        if (lower >= limit) {
+          if (e != nullptr) remember(*e, lower, a, b);
+          continue;
+        }
+        if (mem != nullptr) ++mem->measured;
+        Clearance cl = fcl_clearance(fcl_capsule(c), solid, c.label(), pipe.label, wmargin);
+        if (e != nullptr) remember(*e, cl.distance, a, b);
+        keep(wp_best, std::move(cl));
       }
     }
-    const double grow = std::max(std::min(bound(PairClass::workpiece), wp_best.distance), margin);
+    // The pipe against the map; its motion bound: the centre's move plus the rotation's angle
+    // times the bounding sphere's radius.
+    const double below = std::min(bound(PairClass::workpiece), wp_best.distance);
+    const double grow = std::max(below, margin);
+    if (mem != nullptr) {
+      Entry& e = mem->pipe_map_[p];
+      if (e.valid && std::isfinite(grow)) {
+        const Mat3 dr = centre.linear() * mem->pipe_pose_[p].linear().transpose();
+        const double moved = (c0 - mem->pipe_pose_[p].translation()).norm() + Eigen::AngleAxisd(dr).angle() * sphere;
+        if (e.bound - moved >= std::max(grow - tol, margin)) {
+          ++mem->skipped;
+          continue;
+        }
+      }
+      ++mem->measured;
+      const auto note = [&](double lower_bound) {
+        e.valid = true;
+        e.bound = lower_bound;
+        mem->pipe_pose_[p] = centre;
+      };
+      if (std::isfinite(grow) &&
+          impl_->map.clear_of(cylinder_object(centre, pipe.radius + grow + slack, pipe.length + 2.0 * (grow + slack)))) {
+        note(grow + slack);
+        continue;
+      }
+      Clearance cl = std::isfinite(grow)
+                         ? [&] {
+                             const Object inflated = cylinder_object(centre, pipe.radius + grow, pipe.length + 2.0 * grow);
+                             return impl_->map.object_clearance_below(solid, &inflated, pipe.label, margin);
+                           }()
+                         : impl_->map.object_clearance_below(solid, nullptr, pipe.label, margin);
+      note(std::isfinite(cl.distance) ? cl.distance : grow);
+      keep(wp_best, std::move(cl));
+      continue;
+    }
     if (std::isfinite(grow)) {
       const Object inflated = cylinder_object(centre, pipe.radius + grow, pipe.length + 2.0 * grow);
       keep(wp_best, impl_->map.object_clearance_below(solid, &inflated, pipe.label, margin));

@@ -60,6 +60,39 @@ using ClassBounds = std::array<double, kPairClasses>;
 inline constexpr ClassBounds kExact{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
                                     std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
 
+/// What CellChecker::check() remembers between consecutive samples of one job (check_job()):
+/// per robot shape and per target (the map, each pipe; and each pipe against the map) a lower
+/// bound on their distance and where the shape stood when it was found. The shapes move
+/// rigidly, and no point of a capsule moves farther than the farther of its segment's ends (a
+/// point of the segment moves by a convex combination of its ends' moves), so the distance to
+/// a target can have fallen by at most that much since. A pair whose bound minus that motion is
+/// still at or above what its class needs (the class bound, less `tolerance`; never less than
+/// the margin, so no collision is missed) is not measured again: the minima over a job are
+/// exact to `tolerance`, collisions exactly. Far pairs are also tested once with `slack` more
+/// inflation, which raises their bound and lets them skip many samples.
+class CheckMemory {
+ public:
+  explicit CheckMemory(double tolerance = 1e-4, double slack = 0.05) : tolerance_(tolerance), slack_(slack) {}
+  double tolerance() const { return tolerance_; }
+  double slack() const { return slack_; }
+  /// Pairs measured (FCL queries of any kind) and pairs skipped so far.
+  long measured = 0;
+  long skipped = 0;
+
+ private:
+  friend class CellChecker;
+  struct Entry {
+    bool valid = false;
+    double bound = 0.0;  // lower bound on the distance, m
+    Vec3 p0 = Vec3::Zero(), p1 = Vec3::Zero();  // where the shape was (world, or object frame for pipes)
+  };
+  double tolerance_ = 1e-4;
+  double slack_ = 0.05;
+  std::vector<std::vector<std::array<Entry, 3>>> shape_;  // [robot][shape][map, pipe a, pipe b]
+  std::array<Entry, 2> pipe_map_{};                        // p0 = centre, p1 = (angle, 0, 0) reference
+  std::array<Pose, 2> pipe_pose_{};
+};
+
 class CellChecker {
  public:
   /// The cell's robots, map and collision settings (CellModel::collision).
@@ -73,6 +106,10 @@ class CellChecker {
   /// q: one configuration per robot (in robots() order); object = T_w_o of the workpiece.
   SampleClearance check(const std::vector<Joints>& q, const Pose& object,
                         const ClassBounds& bounds = kExact) const;
+  /// The same on consecutive samples of one motion, skipping pairs `memory` proves far enough
+  /// (see CheckMemory). One memory per motion; it must not be shared between checkers.
+  SampleClearance check(const std::vector<Joints>& q, const Pose& object, const ClassBounds& bounds,
+                        CheckMemory& memory) const;
 
   /// Every shape of robot r at q: its capsules, then the tool (index capsules.size()).
   std::vector<PosedCapsule> shapes(std::size_t r, const Joints& q) const;
@@ -95,6 +132,8 @@ class CellChecker {
   static std::array<PipeSolid, 2> pipe_solids(const Workpiece& w);
 
  private:
+  SampleClearance check_impl(const std::vector<Joints>& q, const Pose& object, const ClassBounds& bounds,
+                             CheckMemory* memory) const;
   struct Impl;
   std::vector<CheckRobot> robots_;
   CollisionSettings settings_;

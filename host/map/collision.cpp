@@ -244,25 +244,22 @@ Clearance MapCollision::clearance_below(const PosedCapsule& capsule, double boun
   return object_clearance_below(fcl_capsule(capsule), &inflated, capsule.label(), margin);
 }
 
+bool MapCollision::clear_of(const Object& inflated) const {
+  const fcl::AABB<double>& box = inflated.getAABB();
+  if (!may_be_occupied(box.min_, box.max_)) return true;
+  fcl::CollisionRequest<double> creq;
+  fcl::CollisionResult<double> cres;
+  fcl::collide(&inflated, map_.get(), creq, cres);
+  return !cres.isCollision();
+}
+
 Clearance MapCollision::object_clearance_below(const Object& object, const Object* inflated,
                                                const std::string& label, double margin) const {
-  if (inflated != nullptr) {
-    const fcl::AABB<double>& box = inflated->getAABB();
-    if (!may_be_occupied(box.min_, box.max_)) {
-      Clearance far;
-      far.first = label;
-      far.second = "map";
-      return far;
-    }
-    fcl::CollisionRequest<double> creq;
-    fcl::CollisionResult<double> cres;
-    fcl::collide(inflated, map_.get(), creq, cres);
-    if (!cres.isCollision()) {
-      Clearance far;
-      far.first = label;
-      far.second = "map";
-      return far;
-    }
+  if (inflated != nullptr && clear_of(*inflated)) {
+    Clearance far;
+    far.first = label;
+    far.second = "map";
+    return far;
   }
   return fcl_clearance(object, *map_, label, "map", margin);
 }

@@ -122,6 +122,10 @@ class MapCollision {
                                    const fcl::CollisionObject<double>* inflated,
                                    const std::string& label, double margin = 0.0) const;
 
+  /// True when `inflated` certainly touches no occupied voxel (the coarse grid, then one FCL
+  /// collide): the original shape is farther from the map than it was inflated by.
+  bool clear_of(const fcl::CollisionObject<double>& inflated) const;
+
   /// Whether any occupied voxel may lie in the box [lo, hi] (a coarse occupancy grid: false is
   /// certain, true may be wrong).
   bool may_be_occupied(const Vec3& lo, const Vec3& hi) const;

@@ -64,6 +64,7 @@ JobCheckReport check_job(const Job& job, const CellChecker& checker, std::size_t
   if (!job.samples.empty() && picks.back() != job.samples.size() - 1) picks.push_back(job.samples.size() - 1);
   std::array<std::vector<CollisionSpan>, kPairClasses> open;
   std::size_t previous = std::numeric_limits<std::size_t>::max();
+  CheckMemory memory;
   for (const std::size_t k : picks) {
     const JobSample& s = job.samples[k];
     if (s.robots.size() != q.size()) {
@@ -71,7 +72,7 @@ JobCheckReport check_job(const Job& job, const CellChecker& checker, std::size_t
                                " robots, the job header " + std::to_string(q.size()));
     }
     for (std::size_t r = 0; r < q.size(); ++r) q[r] = s.robots[r].q;
-    const SampleClearance c = checker.check(q, to_pose(s.object.pose), bounds);
+    const SampleClearance c = checker.check(q, to_pose(s.object.pose), bounds, memory);
     ++rep.checked;
     for (std::size_t i = 0; i < kPairClasses; ++i) {
       const Clearance& ci = c.closest[i];
@@ -120,6 +121,8 @@ JobCheckReport check_job(const Job& job, const CellChecker& checker, std::size_t
   for (auto& o : open) rep.spans.insert(rep.spans.end(), o.begin(), o.end());
   std::stable_sort(rep.spans.begin(), rep.spans.end(),
                    [](const CollisionSpan& a, const CollisionSpan& b) { return a.first_sample < b.first_sample; });
+  rep.pairs_measured = memory.measured;
+  rep.pairs_skipped = memory.skipped;
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

@@ -5,8 +5,9 @@
 // Reports the first colliding sample and, per pair class, the smallest clearance over the job.
 //
 // Exact minima at a fraction of the cost: from sample to sample a class is measured exactly only
-// below the smallest clearance found so far (CellChecker's bounds), so the map and the pipes
-// (FCL) cost one collide per shape and sample once the minimum has settled.
+// below the smallest clearance found so far (CellChecker's bounds), and a shape is not measured
+// against the map or a pipe again until it has moved far enough to come closer than that
+// (CheckMemory): minima exact to 0.1 mm, every collision found.
 //
 // Host side: throws std::runtime_error when the job does not fit the cell (robot names, models).
 
@@ -56,6 +57,9 @@ struct JobCheckReport {
   std::optional<JobCollision> first_collision;
   std::vector<CollisionSpan> spans;  // in order of their first sample
   double seconds = 0.0;      // wall time of the check
+  /// Shape-target pairs (map, pipes) measured with FCL, and skipped because the memory proved
+  /// them far enough (CheckMemory): minima exact to its tolerance, 0.1 mm.
+  long pairs_measured = 0, pairs_skipped = 0;
   bool collision() const { return first_collision.has_value(); }
 };
 

@@ -108,6 +108,11 @@ PlacementScore PlacementObjective::raw(const Vec3& p) const {
     }
     q[r] = std::move(tr.q);
   }
+  if (collision_) {
+    std::vector<Pose> object(states.size());
+    for (std::size_t k = 0; k < states.size(); ++k) object[k] = states[k].t_wo;
+    if (!collision_(q, object, s)) return s;
+  }
 
   // DATBDMM over the transfer robots.
   const MassProperties mp = mass_properties(cell_.workpiece);

@@ -47,6 +47,12 @@ struct PlacementScore {
 /// `why`'s robot, sample and reason filled in).
 using PlacementFilter = std::function<bool(const Vec3& p, PlacementScore& why)>;
 
+/// The collision test of a placement, run after the IK: every robot's joints at the
+/// evaluation samples (q[robot][sample]) and the object pose T_w_o at each. false rejects p
+/// (scored infeasible, with `why`'s robot, sample and reason filled in).
+using PlacementCollision =
+    std::function<bool(const std::vector<std::vector<Joints>>& q, const std::vector<Pose>& object, PlacementScore& why)>;
+
 class PlacementObjective {
  public:
   /// Finds the reference position; throws std::runtime_error naming the box and the reason at
@@ -60,6 +66,9 @@ class PlacementObjective {
   /// Installs (or, empty, removes) the filter score() consults first. The reference position
   /// is not affected (it is computed by the constructor).
   void set_filter(PlacementFilter filter) { filter_ = std::move(filter); }
+  /// Installs (or, empty, removes) the collision test raw() runs once every robot has IK
+  /// along the weld. Like the filter, it does not move the reference position.
+  void set_collision_check(PlacementCollision check) { collision_ = std::move(check); }
 
   /// Every robot's world TCP pose at the evaluation samples for placement p (robot order of
   /// the cell): what score(p) asks the IK to reach.
@@ -80,6 +89,7 @@ class PlacementObjective {
   double datbdmm_ref_ = 1.0;
   double gje_ref_ = 1.0;
   PlacementFilter filter_;
+  PlacementCollision collision_;
 };
 
 /// Singularity margins from the cell's single margin angle: the wrist and elbow get the angle,

@@ -2,8 +2,10 @@
 
 #include "common/opw_kinematics.hpp"
 #include "common/workpiece.hpp"
+#include "host/map/cell_check.hpp"
 #include "host/map/reachability.hpp"
 #include "host/plan/cell_motion.hpp"
+#include "host/plan/joint_moves.hpp"
 #include "host/plan/joint_tracker.hpp"
 #include "host/plan/object_trajectory.hpp"
 #include "host/plan/placement_objective.hpp"
@@ -13,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <memory>
 
 namespace coweld::plan {
@@ -29,34 +32,12 @@ std::string PlanFailure::message() const {
 namespace {
 
 // Fractions of the joint limits used by the moves around the weld (approach, retreat).
-constexpr double kMoveSpeedFraction = 0.5;
 constexpr double kApproachDistanceTransfer = 0.10;  // m, straight approach of the grippers
 constexpr double kApproachDistanceTorch = 0.05;     // m, of the torch
 constexpr SCurveLimits kLineLimits{0.05, 0.25, 2.5};  // straight approach/retreat, m/s...
 constexpr double kSettleTime = 0.5;                 // s, hold after the grasp ramp
 constexpr int kMaxStretches = 12;
 constexpr double kStretchStep = 1.25;
-
-// A synchronised joint-space S-curve from a to b, samples at dt after a (b included).
-std::vector<Joints> joint_move(const RobotModel& m, const Joints& a, const Joints& b, double dt) {
-  const Joints d = b - a;
-  const double dmax = d.cwiseAbs().maxCoeff();
-  if (dmax < 1e-12) return {};
-  double v = std::numeric_limits<double>::infinity(), acc = v;
-  for (int j = 0; j < kAxes; ++j) {
-    if (std::abs(d[j]) < 1e-12) continue;
-    v = std::min(v, kMoveSpeedFraction * m.limits.max_velocity[j] / std::abs(d[j]));
-    acc = std::min(acc, kMoveSpeedFraction * m.limits.max_acceleration[j] / std::abs(d[j]));
-  }
-  SCurve law(1.0, {v, acc, 10.0 * acc});
-  const double T = std::ceil(law.duration() / dt - 1e-9) * dt;
-  law = law.stretched(T);
-  std::vector<Joints> out;
-  const long n = std::lround(T / dt);
-  for (long k = 1; k <= n; ++k) out.push_back(a + law.at(static_cast<double>(k) * dt).s * d);
-  out.back() = b;
-  return out;
-}
 
 // Straight-line tool targets from a to b (orientation of a), samples at dt after a.
 std::vector<Pose> line_targets(const Pose& a, const Pose& b, double dt) {
@@ -150,6 +131,39 @@ void install_reachability_filter(const CellModel& cell, const PlanOptions& opt, 
   });
 }
 
+// The collision test of the search: the weld at the evaluation samples against a checker whose
+// margins are the cell's plus the search clearance (only collisions are measured: bounds 0).
+void install_collision_check(const CellModel& cell, const PlanOptions& opt, PlacementObjective& objective,
+                             PlanReport& rep) {
+  // Not the workpiece margin: the torch works 15 mm off the seam by design (its capsule is a
+  // few millimetres from the pipes), and the links near the pipes are the grippers'.
+  CollisionSettings settings = cell.collision;
+  settings.margin += opt.search_clearance;
+  auto checker = std::make_shared<CellChecker>(cell, *opt.collision_map, settings, check_robots(cell));
+  long* rejected = &rep.collision_rejected;
+  std::string* example = &rep.collision_example;
+  std::map<std::string, long>* pairs = &rep.collision_pairs;
+  objective.set_collision_check([checker, rejected, example, pairs](const std::vector<std::vector<Joints>>& q,
+                                                            const std::vector<Pose>& object, PlacementScore& why) {
+    constexpr ClassBounds kCollisionsOnly{0.0, 0.0, 0.0, 0.0};
+    std::vector<Joints> at(q.size());
+    for (std::size_t k = 0; k < object.size(); ++k) {
+      for (std::size_t r = 0; r < q.size(); ++r) at[r] = q[r][k];
+      const SampleClearance c = checker->check(at, object[k], kCollisionsOnly);
+      if (!c.collision()) continue;
+      const Clearance& cl = c.closest[static_cast<std::size_t>(c.colliding_class())];
+      why.robot = cl.first.substr(0, cl.first.find('/'));
+      why.sample = static_cast<int>(k);
+      why.reason = std::string(to_string(c.colliding_class())) + " collision " + cl.first + " - " + cl.second +
+                   " (closer than the margin plus the search clearance)";
+      ++(*pairs)[std::string(to_string(c.colliding_class())) + " " + cl.first + " - " + cl.second];
+      if ((*rejected)++ == 0) *example = why.reason + " at evaluation sample " + std::to_string(k);
+      return false;
+    }
+    return true;
+  });
+}
+
 }  // namespace
 
 Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
@@ -164,6 +178,7 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
   {
     PlacementObjective objective(cell);
     if (!opt.position && opt.reachability_filter) install_reachability_filter(cell, opt, objective, rep);
+    if (!opt.position && opt.collision_map != nullptr) install_collision_check(cell, opt, objective, rep);
     if (opt.position) {
       p = *opt.position;
       rep.evaluations = 1;
@@ -194,6 +209,11 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
     rep.gje = sc.gje;
     if (!sc.feasible) {
       PlanFailure f{sc.robot, "initial position search", sc.sample, sc.joint, sc.reason};
+      if (rep.collision_rejected > 0) {
+        f.constraint += "; no clear position either: " + std::to_string(rep.collision_rejected) + " of " +
+                        std::to_string(rep.evaluations) + " evaluated positions collide (first: " +
+                        rep.collision_example + ")";
+      }
       rep.failure = f;
       throw PlanError(f);
     }
@@ -255,19 +275,31 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
   tl.q.resize(nr);
   const ObjectSample& first = weld.samples.front();
   const ObjectSample& last = weld.samples.back();
-  // Approach.
-  std::size_t approach_len = 1;
+  // Approach. With the map, the joint moves avoid collisions (joint_moves.hpp); the straight
+  // approach along the tool axis is part of the check.
+  std::unique_ptr<CellChecker> move_checker;
+  if (opt.collision_map != nullptr) {
+    move_checker = std::make_unique<CellChecker>(cell, *opt.collision_map, cell.collision, check_robots(cell));
+  }
+  const auto note_moves = [&](const MoveResult& m, const char* phase) {
+    MovePlan mp;
+    mp.phase = phase;
+    mp.paths = m.path_names;
+    mp.tried = m.tried;
+    if (m.collision) mp.collision = m.collision->describe() + (m.end_collides ? " (the end pose itself)" : "");
+    rep.moves.push_back(std::move(mp));
+  };
+  std::vector<MoveRequest> approach(nr);
   for (std::size_t r = 0; r < nr; ++r) {
     const CellRobot& robot = cell.robots[r];
     const Pose at = robot_target(cell, r, first.state);
     std::vector<Joints> line = straight_approach(robot, at, weld_q[r].front(), approach_distance(robot), dt, margins, "approach");
-    std::vector<Joints>& q = tl.q[r];
-    q.push_back(robot.home);
-    for (const Joints& j : joint_move(robot.model, robot.home, line.front(), dt)) q.push_back(j);
-    q.insert(q.end(), line.begin() + 1, line.end());
-    approach_len = std::max(approach_len, q.size());
+    approach[r] = MoveRequest{&robot.model, robot.home, line.front(), std::vector<Joints>(line.begin() + 1, line.end()), false};
   }
-  for (auto& q : tl.q) hold_until(q, approach_len);
+  MoveResult approach_moves = move_search(move_checker.get(), approach, first.state.t_wo, dt);
+  note_moves(approach_moves, "approach");
+  for (std::size_t r = 0; r < nr; ++r) tl.q[r] = std::move(approach_moves.q[r]);
+  const std::size_t approach_len = tl.q.front().size();
   add_object_hold(tl, first, approach_len);
   tl.phases.push_back({"approach", 0, approach_len - 1});
   // Grasp: hold while the internal force ramps up and settles.
@@ -287,18 +319,20 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
   for (auto& q : tl.q) hold_until(q, release_end);
   add_object_hold(tl, last, release_end);
   tl.phases.push_back({"release", weld_end, release_end - 1});
-  // Retreat.
-  std::size_t retreat_end = release_end;
+  // Retreat: the approach's kind of move backwards (the straight move off the workpiece first).
+  std::vector<MoveRequest> retreat(nr);
   for (std::size_t r = 0; r < nr; ++r) {
     const CellRobot& robot = cell.robots[r];
     const Pose at = robot_target(cell, r, last.state);
     std::vector<Joints> line = straight_approach(robot, at, weld_q[r].back(), approach_distance(robot), dt, margins, "retreat");
-    std::reverse(line.begin(), line.end());  // from the weld end outwards
-    std::vector<Joints>& q = tl.q[r];
-    q.insert(q.end(), line.begin() + 1, line.end());
-    for (const Joints& j : joint_move(robot.model, line.back(), robot.home, dt)) q.push_back(j);
-    retreat_end = std::max(retreat_end, q.size());
+    retreat[r] = MoveRequest{&robot.model, robot.home, line.front(), std::vector<Joints>(line.begin() + 1, line.end()), true};
   }
+  MoveResult retreat_moves = move_search(move_checker.get(), retreat, last.state.t_wo, dt);
+  note_moves(retreat_moves, "retreat");
+  for (std::size_t r = 0; r < nr; ++r) {
+    tl.q[r].insert(tl.q[r].end(), retreat_moves.q[r].begin() + 1, retreat_moves.q[r].end());
+  }
+  const std::size_t retreat_end = std::max(release_end, tl.q.front().size());
   for (auto& q : tl.q) hold_until(q, retreat_end + 1);
   add_object_hold(tl, last, retreat_end + 1);
   tl.phases.push_back({"retreat", release_end, retreat_end});

@@ -13,8 +13,10 @@
 
 #include "common/cell_model.hpp"
 #include "common/job.hpp"
+#include "host/map/cell_map.hpp"
 #include "host/plan/genetic_search.hpp"
 
+#include <map>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -34,6 +36,15 @@ struct PlanOptions {
   /// the feasible region and change the search's path: off by default.
   bool reachability_filter = false;
   double reachability_resolution = 0.05;  ///< m, voxel edge of those grids
+  /// The cell's collision map (host/map/cell_map.hpp; nullptr: plan without collisions).
+  /// With it, the search rejects a position whose weld collides at an evaluation sample
+  /// (host/map/cell_check.hpp, every pair class) with search_clearance added to the cell's
+  /// margin (not to the workpiece margin: the torch works next to the pipes), because the
+  /// samples are 360 / evaluation_samples degrees apart; and the joint moves around the weld
+  /// are searched for a clear path (joint_moves.hpp). Not with a given position: then the
+  /// check of the whole job reports what collides.
+  const CellMap* collision_map = nullptr;
+  double search_clearance = 0.02;  ///< m
 };
 
 /// Where a plan failed: the robot, the sample (of the named phase) and the joint or constraint.
@@ -52,6 +63,14 @@ struct PhaseRange {
   std::size_t last = 0;
 };
 
+/// How the robots move between home and the workpiece (joint_moves.hpp).
+struct MovePlan {
+  std::string phase;               ///< approach | retreat
+  std::vector<std::string> paths;  ///< per robot: "straight", "J1 first", ...
+  int tried = 0;                   ///< combinations checked (0 without a map)
+  std::string collision;           ///< when no combination was clear: the straight one's collision
+};
+
 struct PlanReport {
   bool feasible = false;
   Vec3 initial_position = Vec3::Zero();
@@ -60,12 +79,17 @@ struct PlanReport {
   long evaluations = 0;
   long filtered = 0;                  ///< evaluations the reachability filter rejected at once
   double reachability_seconds = 0.0;  ///< building the reachability grids
+  long collision_rejected = 0;        ///< evaluations rejected by the collision test
+  std::string collision_example;      ///< the first such rejection (robot, sample, pair)
+  /// Rejections by the pair that collided first ("robots robot1/link3#5 - robot2/link4#6").
+  std::map<std::string, long> collision_pairs;
   std::vector<double> search_curve;  ///< best objective per generation (paper Fig. 8)
   std::size_t samples = 0;
   double duration = 0.0;         ///< s, home to home
   double weld_duration = 0.0;    ///< s, arc on
   double speed_stretch = 1.0;    ///< travel speed was divided by this to respect joint limits
   std::vector<PhaseRange> phases;
+  std::vector<MovePlan> moves;
   std::optional<PlanFailure> failure;
 };
 

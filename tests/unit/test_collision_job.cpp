@@ -103,7 +103,48 @@ TEST_F(PaperJob, BoundedMinimaEqualTheExactOnes) {
     for (std::size_t i = 0; i < kPairClasses; ++i) exact[i] = std::min(exact[i], c.closest[i].distance);
   }
   for (std::size_t i = 0; i < kPairClasses; ++i) {
-    EXPECT_NEAR(rep.minimum[i].clearance.distance, exact[i], 1e-6) << to_string(static_cast<PairClass>(i));
+    // CheckMemory's tolerance: 0.1 mm.
+    EXPECT_NEAR(rep.minimum[i].clearance.distance, exact[i], 1e-4) << to_string(static_cast<PairClass>(i));
+  }
+}
+
+TEST_F(PaperJob, MemoryFindsEveryCollisionOfEverySample) {
+  // The first 1500 samples (the approach with its fast joint moves, the grasp, the start of the
+  // weld), every sample: the job check, which skips pairs its memory proves far, against the
+  // exact check of each sample on its own. Same colliding samples, same classes, minima within
+  // the memory's tolerance.
+  Job part = *job_;
+  part.samples.resize(std::min<std::size_t>(1500, part.samples.size()));
+  const CellChecker checker(*cell_, *map_, cell_->collision, check_robots(part, *cell_));
+  const JobCheckReport rep = check_job(part, checker, 1);
+  EXPECT_GT(rep.pairs_skipped, rep.pairs_measured);  // the memory did its work
+  std::array<double, kPairClasses> exact;
+  exact.fill(std::numeric_limits<double>::infinity());
+  std::size_t colliding = 0;
+  std::vector<Joints> q(part.robots.size());
+  for (std::size_t k = 0; k < part.samples.size(); ++k) {
+    const auto& s = part.samples[k];
+    for (std::size_t r = 0; r < q.size(); ++r) q[r] = s.robots[r].q;
+    const SampleClearance c = checker.check(q, to_pose(s.object.pose));
+    colliding += c.collision() ? 1 : 0;
+    if (k == (rep.first_collision ? rep.first_collision->sample : std::size_t{0}) && rep.first_collision) {
+      EXPECT_TRUE(c.collision());
+      EXPECT_EQ(c.colliding_class(), rep.first_collision->pair_class);
+    }
+    for (std::size_t i = 0; i < kPairClasses; ++i) exact[i] = std::min(exact[i], c.closest[i].distance);
+  }
+  EXPECT_EQ(rep.colliding, colliding);
+  for (std::size_t i = 0; i < kPairClasses; ++i) {
+    EXPECT_NEAR(rep.minimum[i].clearance.distance, exact[i], 1e-4) << to_string(static_cast<PairClass>(i));
+  }
+  // Every span's pair collides at each of its samples.
+  for (const auto& sp : rep.spans) {
+    for (std::size_t k = sp.first_sample; k <= sp.last_sample; k += std::max<std::size_t>(1, (sp.last_sample - sp.first_sample) / 7)) {
+      const auto& s = part.samples[k];
+      for (std::size_t r = 0; r < q.size(); ++r) q[r] = s.robots[r].q;
+      EXPECT_TRUE(checker.check(q, to_pose(s.object.pose)).closest[static_cast<std::size_t>(sp.pair_class)].collision)
+          << describe(sp) << " at " << k;
+    }
   }
 }
 

@@ -161,11 +161,14 @@ TEST(CliCheck, PlannedPaperJobAndAnObstacleInTheWay) {
     EXPECT_FALSE(j["first_collision"].is_null());
     EXPECT_GT(j["spans"].size(), 0u);
   }
-  // `coweld plan` runs the same check: the same verdict.
+  // `coweld plan` with its collision checks refuses a colliding cell too: the position search
+  // rejects colliding placements (and lists the pairs), the check of the finished job the rest.
   const CliRun checked = run("plan paper -q --check-every 25 -o " + temp("checked.job").string());
-  EXPECT_EQ(checked.exit_code, c.exit_code) << checked.out;
   if (c.exit_code == 1) {
-    EXPECT_NE(checked.out.find("the planned job collides"), std::string::npos) << checked.out;
+    EXPECT_EQ(checked.exit_code, 1) << checked.out;
+    const bool named = checked.out.find("the planned job collides") != std::string::npos ||
+                       checked.out.find("rejected for collisions") != std::string::npos;
+    EXPECT_TRUE(named) << checked.out;
     EXPECT_FALSE(std::filesystem::exists(temp("checked.job")));
   }
   // A block round robot3's torch at home (flange at (0.565, -0.75, 0.99), TCP 0.3 m below):
