@@ -274,7 +274,7 @@ Vec6 read_non_negative6(const YamlValue& v) {
 
 ControlSettings read_control(const YamlValue& c) {
   c.allow_keys({"controller", "M", "B", "M_I", "B_I", "K", "sigma", "sigma_outer", "lambda",
-                "desired_internal_wrench", "internal_ramp_time", "internal_wave"});
+                "desired_internal_wrench", "internal_ramp_time", "internal_wave", "grasp_stiffness"});
   ControlSettings s;
   if (const auto v = c.find("controller")) {
     const std::string k = v->choice({"adaptive", "constant", "none"});
@@ -306,6 +306,16 @@ ControlSettings read_control(const YamlValue& c) {
     w->allow_keys({"amplitude", "frequency"});
     if (const auto v = w->find("amplitude")) s.internal_wave_amplitude = v->vec6();
     if (const auto v = w->find("frequency")) s.internal_wave_frequency = v->non_negative();
+  }
+  if (const auto v = c.find("grasp_stiffness")) {
+    s.grasp_stiffness = v->vec6();
+    for (int i = 0; i < 6; ++i) {
+      if (!(s.grasp_stiffness[i] > 0.0)) {
+        v->items()[static_cast<std::size_t>(i)].fail(
+            "must be > 0 (N/m for x y z, N m/rad for rx ry rz): the controller divides the measured "
+            "wrench by it; leave the key out to follow the corrected object pose instead");
+      }
+    }
   }
   return s;
 }

@@ -151,6 +151,11 @@ struct ControlSettings {
   Vec6 internal_wave_amplitude = Vec6::Zero();
   double internal_wave_frequency = 0.2;  // Hz
   ControllerKind controller = ControllerKind::adaptive;
+  /// Optional (file: grasp_stiffness): the grasp stiffness the controller is calibrated with,
+  /// per TCP axis [kx ky kz] N/m, [krx kry krz] N m/rad, every entry > 0. With it the welding
+  /// robots follow the object's pose estimated from the first transfer robot's measured pose and
+  /// wrench (control_pipeline.hpp); all zero (absent): they follow the corrected pose T_mr.
+  Vec6 grasp_stiffness = Vec6::Zero();
 };
 
 struct GraspCompliance {

@@ -118,6 +118,11 @@ struct JobControl {
   double internal_wave_fraction = 0.0;
   double internal_wave_frequency = 0.0;
   JobForceLimits limits;
+  /// Grasp stiffness per TCP axis (N/m x3, N m/rad x3), a calibration value: with it the
+  /// controller estimates where the object really is from the first transfer robot's measured
+  /// pose and wrench, and the welding robots follow that (control_pipeline.hpp). All zero:
+  /// not given (format version 1 files), they follow the corrected object pose T_mr.
+  Vec6 grasp_stiffness = Vec6::Zero();
 };
 
 inline constexpr std::uint16_t kJobNoRobot = 0xFFFF;  // event concerns the whole cell

@@ -263,6 +263,7 @@ struct Layout {
   u64 robot_count = 0;
   u64 sample_count = 0;
   u64 event_count = 0;
+  std::uint32_t version = 0;
 };
 
 /// The whole validation of JobView::open. Returns false with `r` filled at the first problem.
@@ -285,10 +286,11 @@ bool check_file(std::span<const std::uint8_t> bytes, JobResult& r, Layout& layou
                 "%llu bytes, shorter than the %llu of a preamble and a CRC", static_cast<ull>(n),
                 static_cast<ull>(kMin));
   const std::uint32_t version = ld_u32(p + L::kVersionOffset);
-  if (version != kJobFormatVersion)
+  if (version < kJobOldestFormatVersion || version > kJobFormatVersion)
     return fail(r, JobErrc::bad_version, w, "version", L::kVersionOffset,
-                "format version %u is not supported (this build reads version %u)", version,
-                kJobFormatVersion);
+                "format version %u is not supported (this build reads versions %u to %u)", version,
+                kJobOldestFormatVersion, kJobFormatVersion);
+  layout.version = version;
   const u64 total = ld_u64(p + L::kTotalSizeOffset);
   if (total > kJobMaxFileSize)
     return fail(r, JobErrc::too_large, w, "total_size", L::kTotalSizeOffset,
@@ -351,8 +353,8 @@ bool check_file(std::span<const std::uint8_t> bytes, JobResult& r, Layout& layou
         what = "fixed";
         break;
       case 3:
-        expected = L::kControlSize;
-        what = "fixed";
+        expected = L::control_size(version);
+        what = version == 1 ? "fixed, version 1" : "fixed";
         break;
       case 4:
         expected = event_count * L::kEventSize;
@@ -494,6 +496,16 @@ bool check_file(std::span<const std::uint8_t> bytes, JobResult& r, Layout& layou
     if (!c.vec_in<1>(o + L::kControlRampTime, w, "internal_ramp_time", 0.0, 3600.0)) return false;
     if (!c.vec_in<1>(o + L::kControlWaveFraction, w, "internal_wave_fraction", 0.0, 1.0)) return false;
     if (!c.vec_in<1>(o + L::kControlWaveFrequency, w, "internal_wave_frequency", 0.0, 100.0)) return false;
+    if (version >= 2) {
+      const u64 g = o + L::kControlGraspStiffness;
+      if (!c.vec_in<6>(g, w, "grasp_stiffness", 0.0, kInf)) return false;
+      // All zero (not given) or all positive: a zero axis would be an infinite deflection.
+      int zeros = 0;
+      for (int i = 0; i < 6; ++i) zeros += ld_f64(p + g + 8 * static_cast<u64>(i)) == 0.0 ? 1 : 0;
+      if (zeros != 0 && zeros != 6)
+        return fail(r, JobErrc::bad_value, w, "grasp_stiffness", g,
+                    "%d of 6 entries are zero: give all six (> 0) or none", zeros);
+    }
   }
 
   std::uint32_t previous_event_sample = 0;
@@ -606,6 +618,7 @@ JobResult JobView::open(std::span<const std::uint8_t> bytes) noexcept {
   robot_count_ = static_cast<std::uint32_t>(layout.robot_count);
   event_count_ = static_cast<std::uint32_t>(layout.event_count);
   sample_count_ = layout.sample_count;
+  version_ = layout.version;
   return r;
 }
 
@@ -675,6 +688,7 @@ JobControl JobView::control() const noexcept {
   v.internal_ramp_time = ld_f64(o + L::kControlRampTime);
   v.internal_wave_fraction = ld_f64(o + L::kControlWaveFraction);
   v.internal_wave_frequency = ld_f64(o + L::kControlWaveFrequency);
+  if (version_ >= 2) v.grasp_stiffness = ld_vec<6>(o + L::kControlGraspStiffness);
   return v;
 }
 
@@ -892,6 +906,7 @@ std::vector<std::uint8_t> encode_job_unchecked(const Job& job) {
   w.f64(ct.internal_ramp_time);
   w.f64(ct.internal_wave_fraction);
   w.f64(ct.internal_wave_frequency);
+  w.vec(ct.grasp_stiffness);
   w.end_section();
 
   w.begin_section("EVNT", events * L::kEventSize);

@@ -5,14 +5,14 @@
 // and reads them in place through JobView: noexcept, no heap, no exceptions, a status code and
 // a message that says what is wrong and where. decode_job is the host's wrapper that throws.
 //
-// Layout, version 1. All integers little-endian, all reals IEEE-754 binary64 little-endian,
+// Layout, version 2. All integers little-endian, all reals IEEE-754 binary64 little-endian,
 // written byte by byte (never a memcpy of a struct), so the file is the same on every host.
 // Texts are fixed-size fields, NUL-padded, printable ASCII, at least one NUL at the end.
 // Poses are 7 reals: position x y z, then unit quaternion w x y z.
 //
 //   offset  size  preamble
 //   0       4     magic "CWJB"
-//   4       4     u32 format version (1)
+//   4       4     u32 format version (2; version 1 files are read too, see below)
 //   8       8     u64 total file size in bytes, CRC included
 //   16            six sections in this order, each a 16-byte section header
 //                 { u32 id (four ASCII letters), u32 flags = 0, u64 payload length }
@@ -24,17 +24,20 @@
 //                      (poses), lower[6], upper[6], max_velocity[6], max_acceleration[6],
 //                      home[6], desired_internal[6]
 //     OBJT  104 bytes: mass, com[3], inertia[9] (row-major)
-//     CTRL  488 bytes: u8 mode, 7 x u8 0, lambda, sigma, m[6], b[6], m_i[6], b_i[6],
+//     CTRL  536 bytes: u8 mode, 7 x u8 0, lambda, sigma, m[6], b[6], m_i[6], b_i[6],
 //                      desired_external[6], limits: contact[6], internal_error[6],
 //                      external_error[6], sigma_outer, k[6], internal_ramp_time,
-//                      internal_wave_fraction, internal_wave_frequency
+//                      internal_wave_fraction, internal_wave_frequency,
+//                      grasp_stiffness[6] (version 2)
 //     EVNT  event_count * 8: u32 sample, u16 robot, u8 kind, u8 0
 //     SMPL  sample_count * (168 + 152 * robot_count): t, theta, object pose, velocity[6],
 //                      acceleration[6], then per robot q[6], qd[6], tool pose
 //   end-4   4     u32 CRC-32 (crc32.hpp) of every byte before it
 //
-// A reader of version 1 requires exactly these sections with exactly these lengths; a new
-// field means a new version number.
+// A reader requires exactly these sections with exactly these lengths for the file's version; a
+// new field means a new version number. Versions:
+//   1  CTRL is 488 bytes (no grasp_stiffness; read as all zero: no object-pose estimate).
+//   2  CTRL 536 bytes: grasp_stiffness. The encoder always writes the newest version.
 
 #include "common/job.hpp"
 
@@ -48,7 +51,8 @@
 namespace coweld {
 
 inline constexpr std::array<std::uint8_t, 4> kJobMagic{'C', 'W', 'J', 'B'};
-inline constexpr std::uint32_t kJobFormatVersion = 1;
+inline constexpr std::uint32_t kJobFormatVersion = 2;     // written
+inline constexpr std::uint32_t kJobOldestFormatVersion = 1;  // oldest still read
 
 // Decoder limits. Every count and size in a file is checked against these and against the
 // actual buffer length before anything is computed from it.
@@ -68,7 +72,8 @@ inline constexpr double kJobJointTolerance = 1e-9;  // rad beyond a joint limit
 /// time law); a bigger step is a jump the servos cannot follow.
 inline constexpr double kJobContinuitySlack = 0.01;
 
-/// Field layout of version 1 (offsets in bytes, see the table above).
+/// Field layout of version 2 (offsets in bytes, see the table above; version 1 differs only in
+/// the CTRL size, control_size()).
 namespace job_layout {
 inline constexpr std::size_t kPreambleSize = 16;
 inline constexpr std::size_t kVersionOffset = 4;
@@ -133,7 +138,14 @@ inline constexpr std::size_t kControlK = 416;
 inline constexpr std::size_t kControlRampTime = 464;
 inline constexpr std::size_t kControlWaveFraction = 472;
 inline constexpr std::size_t kControlWaveFrequency = 480;
-inline constexpr std::size_t kControlSize = 488;
+inline constexpr std::size_t kControlSizeV1 = 488;
+inline constexpr std::size_t kControlGraspStiffness = 488;
+inline constexpr std::size_t kControlSize = 536;
+
+/// CTRL payload size of a supported file version (0 for any other).
+constexpr std::size_t control_size(std::uint32_t version) noexcept {
+  return version == 1 ? kControlSizeV1 : version == 2 ? kControlSize : 0;
+}
 
 // EVNT record
 inline constexpr std::size_t kEventSample = 0;
@@ -157,7 +169,7 @@ constexpr std::uint64_t sample_size(std::uint64_t robots) noexcept {
   return kSampleCommonSize + kSampleRobotSize * robots;
 }
 
-/// Size of a file with these counts. Exact for counts within the limits (no overflow).
+/// Size of a file with these counts (newest version). Exact for counts within the limits.
 constexpr std::uint64_t file_size(std::uint64_t robots, std::uint64_t samples,
                                   std::uint64_t events) noexcept {
   return kPreambleSize + kSectionCount * kSectionHeaderSize + kHeadSize + robots * kRobotSize +
@@ -251,6 +263,7 @@ class JobView {
   std::uint32_t robot_count_ = 0;
   std::uint32_t event_count_ = 0;
   std::uint64_t sample_count_ = 0;
+  std::uint32_t version_ = 0;
 };
 
 /// Host: the file bytes of `job`. Throws std::runtime_error when the job cannot be written

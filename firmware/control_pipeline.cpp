@@ -1,6 +1,7 @@
 #include "firmware/control_pipeline.hpp"
 
 #include "common/opw_kinematics.hpp"
+#include "firmware/object_pose_estimate.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -41,9 +42,20 @@ bool ControlPipeline::configure(const PipelineConfig& c) noexcept {
   if (transfer < 1 || transfer > kMaxTransferRobots) return false;
   if (check(c.gains.outer, c.gains.outer_limits) != ImpedanceStatus::kOk) return false;
   if (check(c.gains.inner, c.gains.inner_limits) != ImpedanceStatus::kOk) return false;
+  const bool estimate = !c.grasp_stiffness.isZero(0.0);
+  if (estimate && !grasp_stiffness_valid(c.grasp_stiffness)) return false;
   config_ = c;
   transfer_count_ = transfer;
   state_ = CoordinationState{};
+  estimate_on_ = estimate;
+  reference_robot_ = -1;
+  for (int i = 0; i < c.robot_count; ++i) {
+    const PipelineRobot& r = c.robots[static_cast<std::size_t>(i)];
+    if (r.transfer && r.transfer_index == 0) reference_robot_ = i;
+  }
+  estimate_alpha_ = 1.0 - std::exp(-c.dt / kObjectEstimateFilterTime);
+  estimate_delta_ = Pose::Identity();
+  engage_progress_ = 0.0;
   configured_ = true;
   return true;
 }
@@ -53,6 +65,8 @@ void ControlPipeline::reset(const std::array<Joints, kMaxCellRobots>& q) noexcep
   last_cmd_ = q;
   was_closed_ = false;
   relax_progress_ = 0.0;
+  estimate_delta_ = Pose::Identity();
+  engage_progress_ = 0.0;
 }
 
 namespace {
@@ -145,6 +159,21 @@ void ControlPipeline::step(const PipelineSetpoint& sp, const PipelineMeasurement
   out.outer_offset = correction_offset(state_.outer);
   const Pose t_wm_r = apply_offset(t_wm_d, out.outer_offset);
   out.t_wo_corrected = t_wm_r * t_om.inverse();
+  out.t_wo_weld = out.t_wo_corrected;
+  if (estimate_on_ && sp.closed_chain) {
+    // Where the object is, seen from the reference transfer robot's measured TCP and wrench;
+    // only its deviation from T_mr is filtered (it starts at zero when the chain closes).
+    const auto ri = static_cast<std::size_t>(reference_robot_);
+    const Pose t_wo_est = object_pose_estimate(tcp_meas[ri], m.wrench_tcp[ri], c.grasp_stiffness,
+                                               c.robots[ri].grip_in_object);
+    low_pass_pose(t_wo_est * out.t_wo_corrected.inverse(), estimate_alpha_, estimate_delta_);
+    engage_progress_ = std::min(1.0, engage_progress_ + c.dt / kReleaseBlendTime);
+    const double u = engage_progress_;
+    out.t_wo_weld = scaled_delta(estimate_delta_, u * u * (3.0 - 2.0 * u)) * out.t_wo_corrected;
+  } else {
+    estimate_delta_ = Pose::Identity();
+    engage_progress_ = 0.0;
+  }
   for (int i = 0; i < n; ++i) {
     const auto iu = static_cast<std::size_t>(i);
     const PipelineRobot& r = c.robots[iu];
@@ -158,8 +187,9 @@ void ControlPipeline::step(const PipelineSetpoint& sp, const PipelineMeasurement
       out.inner_offset[ti] = correction_offset(state_.inner[ti]);
       target_w = apply_offset(out.t_wo_corrected * r.grip_in_object, out.inner_offset[ti]);
     } else if (!r.transfer && sp.closed_chain) {
-      // Keep the planned torch pose relative to the planned object, on the corrected object.
-      target_w = out.t_wo_corrected * (sp.t_wo.inverse() * tcp_plan);
+      // Keep the planned torch pose relative to the planned object, on the corrected (or
+      // estimated) object.
+      target_w = out.t_wo_weld * (sp.t_wo.inverse() * tcp_plan);
     } else if (relax > 0.0) {
       // The chain has just opened: fade the last correction out instead of stepping back.
       target_w = scaled_delta(release_delta_[iu], relax) * tcp_plan;

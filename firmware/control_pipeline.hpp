@@ -8,7 +8,10 @@
 //      (grasp correction), Eq. 23-24
 //   -> corrected Cartesian targets: transfer robots from T_mr through their grasps, each moved
 //      by its inner correction; welding robots keep their planned pose relative to the object,
-//      i.e. follow T_mr (paper Fig. 6)
+//      i.e. follow T_mr (paper Fig. 6), or, when the configuration gives the grasp stiffness,
+//      follow the object's estimated pose (object_pose_estimate.hpp) instead: T_mr is where
+//      the controller wants the object, not where it is (an unknown base error of a transfer
+//      robot and the grasp deflection under load move the real one by ~1-2 mm)
 //   -> IK nearest the previous command on the same branch -> joint targets within limits.
 // Real-time: step() is noexcept, allocates nothing and takes bounded time; configure() runs
 // once at start-up.
@@ -34,6 +37,14 @@ inline constexpr double kMaxGraspOffset = 0.01;   // m
 inline constexpr double kMaxGraspRate = 0.05;     // m/s
 /// After the release, the corrections fade out over this time (no step back to the plan).
 inline constexpr double kReleaseBlendTime = 0.5;  // s
+/// Time constant of the low-pass on the object-pose estimate's deviation from T_mr. The
+/// estimate's noise is small (0.2 N of F/T noise on a 5 kN/m grasp is 0.04 mm; the torque
+/// noise, 0.01 N m on 50 N m/rad, ~0.02 mm at the seam), so this only smooths it. Only the
+/// deviation is filtered, not the planned motion, so its lag costs ~time constant x the
+/// deviation's rate: the disturbance varies at 0.1 Hz, 20 ms lag of a 1 mm deviation at that
+/// rate is ~0.01 mm. When the chain closes the deviation is blended in over kReleaseBlendTime
+/// (smoothstep, as the release), so the welder's target leaves T_mr without a step.
+inline constexpr double kObjectEstimateFilterTime = 0.02;  // s
 
 /// Sets the translational correction limits above (rotations stay unlimited).
 void set_default_correction_limits(CoordinationGains& g) noexcept;
@@ -56,6 +67,10 @@ struct PipelineConfig {
   /// Internal wrenches h_i (pair k = transfer robots k, k+1), object axes, at full scale.
   std::array<Vec6, kMaxTransferRobots - 1> internal_object{};
   double dt = 0.005;
+  /// Grasp stiffness of the reference transfer robot (transfer index 0, whose base defines the
+  /// world and is therefore trusted), per TCP axis [N/m x3, N m/rad x3]: a calibration value.
+  /// All zero: no estimate, the welding robots follow T_mr. Otherwise every entry > 0.
+  Vec6 grasp_stiffness = Vec6::Zero();
 };
 
 /// The job's setpoint at this cycle.
@@ -94,6 +109,9 @@ struct PipelineOutput {
   int status_axis = -1;
   CoordinationTerms terms;               // desired and measured splits, loop errors
   Pose t_wo_corrected = Pose::Identity();  // T_mr as frame o
+  /// The welding robots' object frame: T_mr, or T_mr moved by the filtered deviation of the
+  /// object-pose estimate while the chain is closed (PipelineConfig::grasp_stiffness).
+  Pose t_wo_weld = Pose::Identity();
   Vec6 outer_offset = Vec6::Zero();        // applied to the centre of mass, world
   std::array<Vec6, kMaxTransferRobots> inner_offset{};  // applied to the TCPs, world
 };
@@ -125,6 +143,13 @@ class ControlPipeline {
   std::array<Pose, kMaxCellRobots> release_delta_{};
   bool was_closed_ = false;
   double relax_progress_ = 0.0;
+  // Object-pose estimate: on when the configuration gives the grasp stiffness; the filtered
+  // deviation T_w_o_est * T_mr^-1 (world, left), identity whenever the chain opens.
+  bool estimate_on_ = false;
+  int reference_robot_ = -1;
+  double estimate_alpha_ = 1.0;
+  Pose estimate_delta_ = Pose::Identity();
+  double engage_progress_ = 0.0;  // 0 -> 1 over kReleaseBlendTime after the chain closes
 };
 
 }  // namespace coweld

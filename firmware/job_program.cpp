@@ -89,6 +89,7 @@ bool make_job_program(const JobView& job, std::span<const RobotModel* const> mod
     cfg.internal_object[static_cast<std::size_t>(k)] = job.robot(transfer_robot[static_cast<std::size_t>(k)]).desired_internal;
   }
   cfg.dt = p.period;
+  cfg.grasp_stiffness = c.grasp_stiffness;  // zero in version 1 jobs: no object-pose estimate
   ControlPipeline probe;  // configure() is the pipeline's own validation
   if (!probe.configure(cfg)) return fail(why, n, "job: the control pipeline rejects its gains or grasps");
 

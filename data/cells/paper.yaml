@@ -137,6 +137,14 @@ control:
   internal_ramp_time: 1.0        # grasp: ramp from 0 to 15 N in 1 s (ASSUMED)
   # Second scenario of SPEC section 6 (15 N +- 5 N at 0.2 Hz): set amplitude to [0,0,5,0,0,0].
   internal_wave: {amplitude: [0, 0, 0, 0, 0, 0], frequency: 0.2}
+  # Calibration value (not the plant's truth): the grasp stiffness the controller assumes,
+  # per TCP axis [kx ky kz] N/m, [krx kry krz] N m/rad. With it the welding robot follows the
+  # object's pose estimated from robot1's measured joints and wrist wrench (robot1's base is the
+  # world, so it is trusted; robot2's is not), instead of the corrected pose T_mr: an unknown
+  # base error of robot2 and the grasp deflection under the disturbance move the real object
+  # 1-2 mm away from T_mr. Set to the simulator's sim.grasp below, as a calibration would find
+  # it. Leave it out to follow T_mr (the paper's scheme).
+  grasp_stiffness: [5.0e3, 5.0e3, 5.0e3, 50, 50, 50]
 
 # The simulated cell (board/sim), SPEC section 6.
 sim:

@@ -164,10 +164,13 @@ MoveResult move_search(const CellChecker* checker, const std::vector<MoveRequest
   }
   for (const auto& choice : combos) {
     std::vector<std::vector<Joints>> q = oriented(assemble(robots, paths, choice, dt));
-    ++result.tried;
+    const bool first = &choice == &combos.front();
     std::optional<MotionCollision> hit;
-    if (checker != nullptr) hit = first_collision(*checker, q, object);
-    if (!hit || result.tried == 1) {
+    if (checker != nullptr) {
+      ++result.tried;
+      hit = first_collision(*checker, q, object);
+    }
+    if (!hit || first) {
       result.q = std::move(q);
       result.collision = hit;
       result.path_names.clear();

@@ -379,6 +379,7 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
   job.control.b_i = c.B_I;
   job.control.sigma_outer = c.sigma_outer;
   job.control.k = c.K;
+  job.control.grasp_stiffness = c.grasp_stiffness;
   job.control.internal_ramp_time = c.internal_ramp_time;
   {
     const double h = c.desired_internal_wrench.norm();

@@ -106,6 +106,9 @@ PipelineConfig pipeline_config(const CellModel& cell, const Job& job, Controller
   set_default_correction_limits(cfg.gains);
   for (std::size_t k = 0; k + 1 < transfer.size(); ++k) cfg.internal_object[k] = job.robots[transfer[k]].desired_internal;
   cfg.dt = job.header.period;
+  // From the job, as the firmware (the cell's sim.grasp is the plant's truth, not the
+  // controller's calibration).
+  cfg.grasp_stiffness = job.control.grasp_stiffness;
   return cfg;
 }
 

@@ -102,6 +102,10 @@ TEST(CellFile, PaperCell) {
   EXPECT_DOUBLE_EQ(c.control.lambda, 0.005);
   EXPECT_DOUBLE_EQ(c.control.desired_internal_wrench[2], 15.0);
   EXPECT_EQ(c.control.controller, ControllerKind::adaptive);
+  // The controller's calibration of the grasp is the simulator's truth.
+  EXPECT_LT((c.control.grasp_stiffness - (Vec6() << 5e3, 5e3, 5e3, 50, 50, 50).finished()).norm(), 1e-12);
+  EXPECT_DOUBLE_EQ(c.control.grasp_stiffness[0], c.sim.grasp.stiffness);
+  EXPECT_DOUBLE_EQ(c.control.grasp_stiffness[3], c.sim.grasp.rotational_stiffness);
 
   // Simulator.
   EXPECT_DOUBLE_EQ(c.sim.grasp.stiffness, 5e3);
@@ -217,6 +221,24 @@ TEST_F(BadCellFile, TinyCellIsValid) {
   ASSERT_EQ(c.process.segments.size(), 2u);
   EXPECT_NEAR(c.process.segments[1].theta0, kPi, 1e-15);
   EXPECT_DOUBLE_EQ(c.control.B[0], 65.0);  // defaults where the file is silent
+  EXPECT_TRUE(c.control.grasp_stiffness.isZero(0.0));  // no estimate unless calibrated
+}
+
+TEST_F(BadCellFile, GraspStiffness) {
+  lines_.push_back("control:");
+  lines_.push_back("  grasp_stiffness: [4000, 4100, 4200, 40, 41, 42]");
+  const CellModel c = load();
+  EXPECT_LT((c.control.grasp_stiffness - (Vec6() << 4000, 4100, 4200, 40, 41, 42).finished()).norm(), 1e-12);
+  // A zero entry would be an infinite deflection: named with its place.
+  replace("grasp_stiffness:", "  grasp_stiffness: [4000, 4100, 4200, 40, 0, 42]");
+  FileError e = load_error();
+  EXPECT_EQ(e.line(), line_of("grasp_stiffness:"));
+  EXPECT_EQ(e.key(), "cell.control.grasp_stiffness[4]");
+  EXPECT_TRUE(has(e, "must be > 0")) << e.what();
+  replace("grasp_stiffness:", "  grasp_stiffness: [4000, 4100, 4200]");
+  e = load_error();
+  EXPECT_EQ(e.key(), "cell.control.grasp_stiffness");
+  EXPECT_TRUE(has(e, "expected 6 numbers, got 3")) << e.what();
 }
 
 TEST_F(BadCellFile, UnknownKey) {

@@ -156,7 +156,12 @@ TEST(FwRuntime, WeldsThePaperJobClosedLoop) {
 // cells.
 TEST(FwRuntime, JobProgramMatchesTheSimulatorsPipelineConfig) {
   const CellModel cell = load_cell_file(resolve_cell_file("paper"));
-  const auto& bytes = paper_job_bytes();
+  // The grasp stiffness (the object-pose estimate's calibration) travels in the job too; set
+  // here from the cell in case the planner does not copy it.
+  Job planned = decode_job(paper_job_bytes());
+  planned.control.grasp_stiffness = cell.control.grasp_stiffness;
+  ASSERT_FALSE(planned.control.grasp_stiffness.isZero(0.0));
+  const std::vector<std::uint8_t> bytes = encode_job(planned);
   JobView view;
   ASSERT_TRUE(view.open(bytes).ok());
   const Job job = to_job(view);
@@ -191,6 +196,8 @@ TEST(FwRuntime, JobProgramMatchesTheSimulatorsPipelineConfig) {
   EXPECT_TRUE(p.pipeline.gains.inner.b.isApprox(ref.gains.inner.b));
   EXPECT_DOUBLE_EQ(p.pipeline.gains.outer.sigma, ref.gains.outer.sigma);
   EXPECT_DOUBLE_EQ(p.pipeline.dt, ref.dt);
+  EXPECT_EQ(p.pipeline.grasp_stiffness, ref.grasp_stiffness);
+  EXPECT_EQ(p.pipeline.grasp_stiffness, cell.control.grasp_stiffness);
 }
 
 // 2 ms must work as well as 5 ms: the job planned at the controller's period, the buses at

@@ -113,6 +113,7 @@ Job make_job(int robot_count, int sample_count, std::uint64_t seed = 7) {
   c.internal_ramp_time = 1.5;
   c.internal_wave_fraction = 0.25;
   c.internal_wave_frequency = 0.2;
+  c.grasp_stiffness << 5000.0, 5100.0, 5200.0, 50.0, 51.0, 52.0;
   c.lambda = 0.005;
   c.desired_external << u(rng), -u(rng), 0.0, 0.0, 0.0, 0.01 * u(rng);
 
@@ -219,6 +220,7 @@ void expect_same_control(const JobControl& a, const JobControl& b) {
   EXPECT_TRUE(same(a.internal_ramp_time, b.internal_ramp_time));
   EXPECT_TRUE(same(a.internal_wave_fraction, b.internal_wave_fraction));
   EXPECT_TRUE(same(a.internal_wave_frequency, b.internal_wave_frequency));
+  EXPECT_TRUE(same(a.grasp_stiffness, b.grasp_stiffness));
 }
 
 void expect_same_object(const JobObject& a, const JobObject& b) {
@@ -274,7 +276,7 @@ std::size_t sample_bytes(std::size_t robots) { return 21 * 8 + robots * 19 * 8; 
 std::size_t head_payload() { return 16 + 16; }
 std::size_t robots_payload() { return head_payload() + 200 + 16; }
 std::size_t events_payload(std::size_t robots) {
-  return robots_payload() + robots * 528 + 16 + 104 + 16 + 488 + 16;
+  return robots_payload() + robots * 528 + 16 + 104 + 16 + 536 + 16;
 }
 std::size_t samples_payload(std::size_t robots, std::size_t events) {
   return events_payload(robots) + events * 8 + 16;
@@ -321,7 +323,7 @@ TEST(JobFormat, RoundTripIsBitExact) {
   const Job job = make_job(3, 4000);
   const Bytes bytes = encode_job(job);
   EXPECT_EQ(bytes.size(),
-            16 + 6 * 16 + 200 + 3 * 528 + 104 + 488 + 7 * 8 + 4000 * sample_bytes(3) + 4);
+            16 + 6 * 16 + 200 + 3 * 528 + 104 + 536 + 7 * 8 + 4000 * sample_bytes(3) + 4);
   EXPECT_EQ(bytes.size(), job_layout::file_size(3, 4000, 7));
   const Job back = decode_job(bytes);
   expect_same_job(job, back);
@@ -332,7 +334,7 @@ TEST(JobFormat, RoundTripIsBitExact) {
 TEST(JobFormat, FieldsAreLittleEndianAtTheDocumentedOffsets) {
   const Job job = make_job(2, 5);
   const Bytes b = encode_job(job);
-  EXPECT_EQ(Bytes(b.begin(), b.begin() + 8), (Bytes{'C', 'W', 'J', 'B', 1, 0, 0, 0}));
+  EXPECT_EQ(Bytes(b.begin(), b.begin() + 8), (Bytes{'C', 'W', 'J', 'B', 2, 0, 0, 0}));
   std::uint64_t total = 0;
   for (int i = 7; i >= 0; --i) total = (total << 8) | b[8 + i];
   EXPECT_EQ(total, b.size());
@@ -521,7 +523,7 @@ TEST(JobFormat, BadMagicAndVersionAreRejected) {
   EXPECT_TRUE(rejected(open(b), JobErrc::bad_magic, "not a job file"));
   const std::string text = "hello, this is not a job file at all";
   EXPECT_TRUE(rejected(open(Bytes(text.begin(), text.end())), JobErrc::bad_magic));
-  for (const std::uint32_t version : {0u, 2u, 0x01000000u}) {
+  for (const std::uint32_t version : {0u, 3u, 0x01000000u}) {
     b = good;
     put_le(b, 4, version, 4);
     reseal(b);
@@ -544,6 +546,60 @@ void expect_bad_value(const Job& job, const std::string& text, std::size_t offse
     EXPECT_EQ(r.offset, offset) << r.what();
   }
   EXPECT_THROW(encode_job(job), std::runtime_error) << text;
+}
+
+/// A version 1 file as the encoder of that version wrote it: the same bytes without CTRL's
+/// trailing grasp_stiffness[6] (the only difference between the versions).
+Bytes as_version_1(const Bytes& v2, std::size_t robots) {
+  const std::size_t ctrl = events_payload(robots) - 16 - 536;  // CTRL payload
+  Bytes b(v2.begin(), v2.begin() + static_cast<std::ptrdiff_t>(ctrl + 488));
+  b.insert(b.end(), v2.begin() + static_cast<std::ptrdiff_t>(ctrl + 536), v2.end());
+  put_le(b, 4, 1, 4);
+  put_le(b, 8, b.size(), 8);
+  put_le(b, ctrl - 8, 488, 8);
+  reseal(b);
+  return b;
+}
+
+TEST(JobFormat, Version1FilesAreStillRead) {
+  const Job job = make_job(3, 50);
+  const Bytes v1 = as_version_1(encode_job(job), 3);
+  JobView view;
+  const JobResult r = view.open(v1);
+  ASSERT_TRUE(r.ok()) << r.what();
+  EXPECT_EQ(view.version(), 1u);
+  EXPECT_TRUE(view.control().grasp_stiffness.isZero(0.0));  // not given: no estimate
+  Job want = job;
+  want.control.grasp_stiffness.setZero();
+  const Job back = decode_job(v1);
+  expect_same_job(want, back);
+  // Re-encoding writes the newest version, which reads back the same.
+  const Bytes v2 = encode_job(back);
+  EXPECT_EQ(v2[4], kJobFormatVersion);
+  EXPECT_EQ(v2.size(), v1.size() + 48);
+  expect_same_job(want, decode_job(v2));
+  // A version 2 file labelled 1 (or the reverse) has the wrong CTRL length.
+  Bytes b = encode_job(job);
+  put_le(b, 4, 1, 4);
+  reseal(b);
+  EXPECT_TRUE(rejected(open(b), JobErrc::bad_section, "section 'CTRL'"));
+  b = v1;
+  put_le(b, 4, 2, 4);
+  reseal(b);
+  EXPECT_TRUE(rejected(open(b), JobErrc::bad_section, "section 'CTRL'"));
+}
+
+TEST(JobFormat, GraspStiffnessIsAllOrNothing) {
+  Job job = make_job(2, 10);
+  job.control.grasp_stiffness.setZero();
+  EXPECT_TRUE(open(encode_job(job)).ok());
+  const std::size_t at = events_payload(2) - 16 - 536 + 488;
+  job.control.grasp_stiffness << 5000, 5000, 0, 50, 50, 50;
+  expect_bad_value(job, "section 'CTRL', field 'grasp_stiffness' at byte " + std::to_string(at), at);
+  job.control.grasp_stiffness << 5000, 5000, 5000, 50, -50, 50;
+  expect_bad_value(job, "grasp_stiffness[4]");
+  job.control.grasp_stiffness << 5000, 5000, 5000, 50, 50, kNaN;
+  expect_bad_value(job, "grasp_stiffness[5]");
 }
 
 TEST(JobFormat, NaNInAPoseIsRejectedWithItsPlace) {
