@@ -38,6 +38,8 @@ struct PlanOpts {
   bool no_check = false;     // skip the collision check of the finished job
   std::size_t check_every = 1;
   double search_clearance = 0.02;
+  bool reachability_filter = false;
+  double reachability_resolution = 0.05;
 };
 
 std::array<std::uint8_t, kJobDigestSize> file_digest(const std::filesystem::path& path) {
@@ -85,6 +87,8 @@ void run_plan(const PlanOpts& o) {
   plan::PlanOptions po;
   if (o.seed_given) po.seed = o.seed;
   po.grid = o.grid;
+  po.reachability_filter = o.reachability_filter;
+  po.reachability_resolution = o.reachability_resolution;
   if (!o.position.empty()) {
     require_finite("--position", o.position, 3);
     po.position = Vec3(o.position[0], o.position[1], o.position[2]);
@@ -155,6 +159,8 @@ void run_plan(const PlanOpts& o) {
                               {"evaluations", rep.evaluations},
                               {"collision_rejected", rep.collision_rejected},
                               {"collision_pairs", rep.collision_pairs},
+                              {"reachability_filtered", rep.filtered},
+                              {"reachability_seconds", rep.reachability_seconds},
                               {"samples", rep.samples},
                               {"duration_s", rep.duration},
                               {"weld_duration_s", rep.weld_duration},
@@ -172,6 +178,10 @@ void run_plan(const PlanOpts& o) {
             << "objective     " << rep.objective << "  (DATBDMM " << rep.datbdmm << " m^2, FM " << rep.fm
             << ", GJE " << rep.gje << " rad^2)\n"
             << "evaluations   " << rep.evaluations;
+  if (o.reachability_filter) {
+    std::cout << " (" << rep.filtered << " rejected by the reachability grids, built in " << fixed(rep.reachability_seconds, 2)
+              << " s)";
+  }
   if (rep.collision_rejected > 0) {
     std::cout << " (" << rep.collision_rejected << " rejected for collisions, first: " << rep.collision_example << ")";
   }
@@ -278,7 +288,12 @@ void add_plan_commands(CLI::App& app) {
   plan->add_option("--position", po->position, "Skip the search: plan at this initial position x,y,z (m)")->delimiter(',');
   plan->add_flag("--json", po->json, "Print the result as JSON");
   plan->add_flag("-q,--quiet", po->quiet, "No progress output");
-  plan->add_flag("--no-check", po->no_check, "Write the job without the collision check (coweld check)");
+  plan->add_flag("--no-check", po->no_check,
+                 "Plan without collisions: no collision test in the search, straight moves, no check of the job");
+  plan->add_flag("--reachability-filter", po->reachability_filter,
+                 "Reject search positions early by per-robot reachability grids over the box (may change the search's path)");
+  plan->add_option("--reachability-resolution", po->reachability_resolution, "Voxel edge of those grids (m, default 0.05)")
+      ->check(CLI::Range(0.005, 0.5));
   plan->add_option("--search-clearance", po->search_clearance,
                    "Extra clearance the position search asks of the weld at its evaluation samples (m, default 0.02)")
       ->check(CLI::Range(0.0, 0.5));

@@ -146,6 +146,25 @@ TEST(CliMap, Reachability) {
   std::filesystem::remove(out);
 }
 
+TEST(CliMap, PlanWithTheReachabilityFilter) {
+  // `coweld plan --reachability-filter`: the grids reject some positions before their IK, and
+  // the plan still comes out (the paper cell without collision terms).
+  const auto job = temp("filtered.job");
+  const CliRun r = run("plan paper -q --no-check --reachability-filter --reachability-resolution 0.1 --json -o " +
+                           job.string(), false);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_TRUE(j["feasible"].get<bool>());
+  EXPECT_GT(j["reachability_filtered"].get<long>(), 0);
+  EXPECT_LT(j["reachability_filtered"].get<long>(), j["evaluations"].get<long>());
+  EXPECT_GT(j["reachability_seconds"].get<double>(), 0.0);
+  // Without the flag nothing is filtered.
+  const auto plain = nlohmann::json::parse(run("plan paper -q --no-check --json -o " + job.string(), false).out);
+  EXPECT_EQ(plain["reachability_filtered"].get<long>(), 0);
+  EXPECT_EQ(run("plan paper -q --no-check --reachability-resolution 0 -o " + job.string()).exit_code, 2);
+  std::filesystem::remove(job);
+}
+
 TEST(CliCheck, PlannedPaperJobAndAnObstacleInTheWay) {
   // The paper plan written without the check, then checked: its result decides the exit code
   // (see the report: the capsule model of the paper plan collides).
