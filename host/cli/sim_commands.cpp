@@ -49,6 +49,8 @@ void run(const SimOpts& o) {
     nlohmann::json j = {{"controller", sim::to_string(m.controller)},
                         {"internal_force_rms_N", per_robot(m, m.internal_rms)},
                         {"internal_force_max_N", per_robot(m, m.internal_max)},
+                        {"internal_force_ramp_rms_N", per_robot(m, m.internal_ramp_rms)},
+                        {"internal_force_ramp_max_N", per_robot(m, m.internal_ramp_max)},
                         {"external_force_rms_N", m.external_rms},
                         {"external_force_max_N", m.external_max},
                         {"object_deviation_max_m", m.object_deviation_max},
@@ -70,7 +72,8 @@ void run(const SimOpts& o) {
             << "(figures while welding, forces after its first second)\n";
   for (std::size_t a = 0; a < m.transfer_names.size(); ++a) {
     std::cout << "  internal force error " << m.transfer_names[a] << ": rms " << fixed(m.internal_rms[a], 3) << " N, max "
-              << fixed(m.internal_max[a], 3) << " N\n";
+              << fixed(m.internal_max[a], 3) << " N (grasp ramp: rms " << fixed(m.internal_ramp_rms[a], 3) << " N, max "
+              << fixed(m.internal_ramp_max[a], 3) << " N)\n";
   }
   std::cout << "  external force error: rms " << fixed(m.external_rms, 3) << " N, max " << fixed(m.external_max, 3) << " N\n"
             << "  object deviation: rms " << fixed(m.object_deviation_rms * 1e3, 3) << " mm, max "

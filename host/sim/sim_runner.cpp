@@ -191,7 +191,7 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
   SimMetrics& m = res.metrics;
   m.controller = controller;
   for (const auto r : transfer) m.transfer_names.push_back(job.robots[r].name);
-  std::vector<Accumulator> acc_int(nt);
+  std::vector<Accumulator> acc_int(nt), acc_ramp(nt);
   Accumulator acc_ext, acc_dev, acc_torch, acc_angle;
   std::vector<std::size_t> welders;
   for (std::size_t r = 0; r < nr; ++r)
@@ -298,6 +298,9 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
       acc_torch.add(row.torch_error.norm());
       acc_angle.add(row.torch_angle_error);
     }
+    if (row.closed_chain && row.t < profile.grasp + profile.ramp_time && !row.internal_error.empty()) {
+      for (std::size_t a = 0; a < nt; ++a) acc_ramp[a].add(row.internal_error[a].norm());
+    }
     if (row.welding && row.t >= profile.weld_start + 1.0 && !row.internal_error.empty()) {
       for (std::size_t a = 0; a < nt; ++a) acc_int[a].add(row.internal_error[a].norm());
       acc_ext.add(row.external_error.norm());
@@ -309,6 +312,8 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
   for (std::size_t a = 0; a < nt; ++a) {
     m.internal_rms.push_back(acc_int[a].rms());
     m.internal_max.push_back(acc_int[a].max);
+    m.internal_ramp_rms.push_back(acc_ramp[a].rms());
+    m.internal_ramp_max.push_back(acc_ramp[a].max);
   }
   m.external_rms = acc_ext.rms();
   m.external_max = acc_ext.max;

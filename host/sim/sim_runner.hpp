@@ -63,6 +63,11 @@ struct SimMetrics {
   std::vector<std::string> transfer_names;
   std::vector<double> internal_rms;  // N, per transfer robot
   std::vector<double> internal_max;  // N
+  /// The same during the grasp ramp of the internal force (0 -> full over the job's ramp time,
+  /// from the grasp): a desired force changing at a rate r, where damping-only constant
+  /// impedance lags by about B_I r / k and the adaptive term integrates that away (SPEC 6).
+  std::vector<double> internal_ramp_rms;  // N, per transfer robot
+  std::vector<double> internal_ramp_max;  // N
   double external_rms = 0.0;         // N
   double external_max = 0.0;
   double object_deviation_max = 0.0;  // m

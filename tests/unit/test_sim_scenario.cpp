@@ -50,6 +50,10 @@ TEST_F(PaperScenario, ForceControlBeatsPositionControlByFar) {
     EXPECT_GT(none.internal_rms[a], 10.0 * adaptive.internal_rms[a]);
     EXPECT_GT(none.internal_rms[a], 10.0 * constant.internal_rms[a]);
     EXPECT_LE(adaptive.internal_rms[a], 0.5);  // 3 % of the 15 N target
+    // Where SPEC 6 says adaptive must win: the grasp ramp (15 N/s), where damping-only
+    // constant impedance lags by about B_I r / k = 90 * 15 / 5000 = 0.27 N.
+    EXPECT_NEAR(constant.internal_ramp_rms[a], 90.0 * 15.0 / 5000.0, 0.1);
+    EXPECT_GT(constant.internal_ramp_rms[a], 1.5 * adaptive.internal_ramp_rms[a]);
   }
   EXPECT_EQ(adaptive.ik_failures, 0);
 }
