@@ -68,16 +68,36 @@ std::unique_ptr<CellModel> Pipeline::cell_;
 std::unique_ptr<Job> Pipeline::job_;
 
 TEST_F(Pipeline, DesiredForcesLeaveThePlanUntouched) {
+  // The impedance laws alone: without the object pose estimate (control.grasp_stiffness), the
+  // welder follows T_mr, which equals the plan when the forces are as desired.
+  PipelineConfig c = pipeline_.config();
+  ASSERT_FALSE(c.grasp_stiffness.isZero(0.0)) << "the paper cell calibrates the grasp stiffness";
+  c.grasp_stiffness.setZero();
+  ControlPipeline plain;
+  ASSERT_TRUE(plain.configure(c));
+  std::array<Joints, kMaxCellRobots> q0{};
+  for (std::size_t r = 0; r < 3; ++r) q0[r] = job_->samples[k0_].robots[r].q;
+  plain.reset(q0);
   PipelineSetpoint sp;
   PipelineMeasurement m;
   PipelineOutput out;
   for (std::size_t k = k0_; k < k0_ + 50; ++k) {
     setpoint(k, sp, m, true);
-    pipeline_.step(sp, m, out);
+    plain.step(sp, m, out);
     ASSERT_EQ(out.status, PipelineStatus::kOk) << to_string(out.status);
     for (std::size_t r = 0; r < 3; ++r) ASSERT_LT((out.q_cmd[r] - sp.q_plan[r]).cwiseAbs().maxCoeff(), 1e-6) << r;
   }
   EXPECT_LT(out.outer_offset.norm(), 1e-9);
+  // With the estimate (the cell's configuration) the transfer robots are still on the plan;
+  // the welder aims at the object where robot1's TCP and its squeezed grasp put it, which is
+  // not where the plan has it (the grasp deflects by 15 N / k).
+  for (std::size_t k = k0_; k < k0_ + 50; ++k) {
+    setpoint(k, sp, m, true);
+    pipeline_.step(sp, m, out);
+    ASSERT_EQ(out.status, PipelineStatus::kOk) << to_string(out.status);
+    for (std::size_t r = 0; r < 2; ++r) ASSERT_LT((out.q_cmd[r] - sp.q_plan[r]).cwiseAbs().maxCoeff(), 1e-6) << r;
+  }
+  EXPECT_GT((out.t_wo_weld.translation() - out.t_wo_corrected.translation()).norm(), 1e-6);
 }
 
 TEST_F(Pipeline, ExcessInternalForceIsRelieved) {
