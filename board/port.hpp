@@ -41,6 +41,11 @@ class BoardIo {
  public:
   virtual ~BoardIo() = default;
 
+  /// Called once at the start of every controller cycle, before any input is read: a board
+  /// whose I/O lives behind a bus drains it here (inputs of this cycle) and sends the outputs
+  /// set during the previous cycle. Boards with memory-mapped or simulated I/O need nothing
+  /// (the default does nothing).
+  virtual void cycle() noexcept {}
   /// Close (true) or open robot's gripper.
   virtual void set_gripper(int robot, bool closed) noexcept = 0;
   /// Clamp (true) or free the workpiece in its fixture.

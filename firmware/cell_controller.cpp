@@ -151,6 +151,7 @@ bool CellController::post(const Command& c) noexcept {
 
 void CellController::operator()(const CycleInfo& info) noexcept {
   now_ = static_cast<double>(info.wake_ns - origin_ns_) * 1e-9;
+  io_.cycle();
   read_inputs(now_);
   handle_commands();
   internal_events(now_);

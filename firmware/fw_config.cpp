@@ -7,6 +7,8 @@
 
 #include <arpa/inet.h>
 
+#include <algorithm>
+
 #include <cctype>
 #include <cmath>
 #include <cstdio>
@@ -351,11 +353,149 @@ void check_against_cell(const YamlValue& where, const fs::path& cell_file,
   }
 }
 
+// One signal of the io section: `bit` or {bit: N, invert: true}.
+IoBit read_io_bit(const YamlValue& v, std::uint8_t bytes, const char* image) {
+  IoBit b;
+  if (v.is_map()) {
+    v.allow_keys({"bit", "invert"});
+    if (const auto inv = v.find("invert")) b.invert = inv->boolean();
+  }
+  // A fresh value, never an assignment: assigning a YAML::Node writes into the node it refers to.
+  const YamlValue bit = v.is_map() ? v.at("bit") : v;
+  const long long n = bit.integer_in(0, kIoMaxBits - 1);
+  if (n >= 8 * bytes) {
+    bit.fail("bit " + std::to_string(n) + " is beyond the " + std::to_string(8 * bytes) + " " + image + " bits of " +
+             std::to_string(bytes) + " byte" + (bytes == 1 ? "" : "s") + " (" + image + "_bytes)");
+  }
+  b.bit = static_cast<std::int8_t>(n);
+  return b;
+}
+
+// outputs / inputs: a map from signal names to bits. The names are fixed words or
+// `<word>.<robot>`; each bit is used once in its image.
+void read_io_map(const YamlValue& map, bool outputs, std::uint8_t bytes, const std::vector<FwRobotConfig>& robots,
+                 Cia401IoConfig& m) {
+  if (!map.is_map()) map.fail("expected a map from signal names to bits");
+  const char* image = outputs ? "output" : "input";
+  const std::string per_robot = outputs ? "gripper." : "collision.";
+  std::vector<std::pair<std::string, int>> used;  // name, bit
+  std::vector<std::string> names;
+  for (auto it = map.node().begin(); it != map.node().end(); ++it) {
+    const YAML::Node k = it->first;
+    const std::string name = k.IsScalar() ? k.Scalar() : std::string();
+    const YamlValue v = map.at(name);
+    const std::string key = map.path() + "." + name;
+    for (const auto& n : names) {
+      if (n == name) {
+        throw FileError(map.file(), k.Mark().line + 1, k.Mark().column + 1, key, "signal '" + name + "' given twice");
+      }
+    }
+    names.push_back(name);
+    IoBit* slot = nullptr;
+    if (outputs && name == "clamp") {
+      slot = &m.clamp;
+    } else if (outputs && name == "arc") {
+      slot = &m.arc;
+    } else if (!outputs && name == "part_present") {
+      slot = &m.part_present;
+    } else if (!outputs && name == "estop_chain_ok") {
+      slot = &m.estop_chain_ok;
+    } else if (name.rfind(per_robot, 0) == 0) {
+      const std::string robot = name.substr(per_robot.size());
+      std::string known;
+      for (std::size_t r = 0; r < robots.size(); ++r) {
+        if (robots[r].name == robot) slot = outputs ? &m.gripper[r] : &m.collision[r];
+        known += (known.empty() ? "" : ", ") + robots[r].name;
+      }
+      if (slot == nullptr) v.fail("unknown robot '" + robot + "' (this config's robots: " + known + ")");
+    } else {
+      v.fail("unknown " + std::string(image) + " '" + name + "' (allowed: " +
+             (outputs ? "gripper.<robot>, clamp, arc" : "part_present, estop_chain_ok, collision.<robot>") + ")");
+    }
+    *slot = read_io_bit(v, bytes, image);
+    for (const auto& [other, bit] : used) {
+      if (bit == slot->bit) {
+        v.fail(std::string(image) + " bit " + std::to_string(bit) + " is also '" + other + "''s: one signal per bit");
+      }
+    }
+    used.emplace_back(name, slot->bit);
+  }
+}
+
+std::uint32_t cycles_for(double seconds, double period) {
+  return static_cast<std::uint32_t>(std::max(2.0, std::ceil(seconds / period - 1e-9)));
+}
+
+FwIoConfig read_io(const YamlValue& io, const std::vector<FwRobotConfig>& robots, double period) {
+  io.allow_keys({"can", "node", "output_bytes", "input_bytes", "heartbeat_timeout_cycles", "input_timeout_cycles",
+                 "configure_node", "heartbeat_producer_ms", "tpdo_event_timer_ms", "outputs", "inputs"});
+  FwIoConfig c;
+  const YamlValue can = io.at("can");
+  if (can.is_map() && can.has("kind") && can.at("kind").text() != "socketcan") {
+    can.at("kind").fail("the I/O module's bus must be socketcan (the linux board's CAN interfaces)");
+  }
+  c.can = read_can(can, false);
+  for (const auto& r : robots) {
+    if (r.can.kind == CanKind::socketcan && r.can.interface == c.can.interface) {
+      can.fail("interface " + c.can.interface + " is robot '" + r.name +
+               "''s bus: its CANopen master reads every frame there; the I/O module needs a bus of its own");
+    }
+  }
+  Cia401IoConfig& m = c.module;
+  m.node = static_cast<std::uint8_t>(io.at("node").integer_in(1, 127));
+  if (const auto v = io.find("output_bytes")) m.output_bytes = static_cast<std::uint8_t>(v->integer_in(1, 8));
+  if (const auto v = io.find("input_bytes")) m.input_bytes = static_cast<std::uint8_t>(v->integer_in(1, 8));
+  m.heartbeat_timeout_cycles = cycles_for(0.2, period);
+  m.input_timeout_cycles = cycles_for(0.1, period);
+  const auto hb = io.find("heartbeat_timeout_cycles");
+  const auto in = io.find("input_timeout_cycles");
+  if (hb) m.heartbeat_timeout_cycles = static_cast<std::uint32_t>(hb->integer_in(2, 100000));
+  if (in) m.input_timeout_cycles = static_cast<std::uint32_t>(in->integer_in(2, 100000));
+  m.nmt_retry_cycles = cycles_for(0.05, period);
+  m.sdo_timeout_cycles = cycles_for(0.05, period);
+  if (const auto v = io.find("configure_node")) m.configure_node = v->boolean();
+  // The module's timers: a quarter of the heartbeat timeout, half the input timeout.
+  const double hb_s = m.heartbeat_timeout_cycles * period;
+  const double in_s = m.input_timeout_cycles * period;
+  m.heartbeat_producer_ms = static_cast<std::uint16_t>(std::clamp(std::floor(250.0 * hb_s), 1.0, 65535.0));
+  m.tpdo_event_timer_ms = static_cast<std::uint16_t>(std::clamp(std::floor(500.0 * in_s), 1.0, 65535.0));
+  const auto hp = io.find("heartbeat_producer_ms");
+  const auto et = io.find("tpdo_event_timer_ms");
+  if (hp) m.heartbeat_producer_ms = static_cast<std::uint16_t>(hp->integer_in(1, 65535));
+  if (et) m.tpdo_event_timer_ms = static_cast<std::uint16_t>(et->integer_in(1, 65535));
+  // A timer at least as long as the timeout watching it trips the E-stop in normal running.
+  if (!(m.heartbeat_producer_ms * 1e-3 < hb_s)) {
+    (hp ? *hp : hb ? *hb : io).fail("the module's heartbeat (" + std::to_string(m.heartbeat_producer_ms) +
+                                    " ms) must be shorter than the heartbeat timeout (" +
+                                    std::to_string(m.heartbeat_timeout_cycles) + " cycles, " + ms(hb_s) + ")");
+  }
+  if (!(m.tpdo_event_timer_ms * 1e-3 < in_s)) {
+    (et ? *et : in ? *in : io).fail("the module's TPDO1 event timer (" + std::to_string(m.tpdo_event_timer_ms) +
+                                    " ms) must be shorter than the input timeout (" +
+                                    std::to_string(m.input_timeout_cycles) + " cycles, " + ms(in_s) + ")");
+  }
+
+  const YamlValue outputs = io.at("outputs");
+  const YamlValue inputs = io.at("inputs");
+  read_io_map(outputs, true, m.output_bytes, robots, m);
+  read_io_map(inputs, false, m.input_bytes, robots, m);
+  for (std::size_t r = 0; r < robots.size(); ++r) {
+    if (robots[r].ft && !m.gripper[r].wired()) {
+      outputs.fail("robot '" + robots[r].name + "' has an F/T sensor (a transfer robot): it needs a 'gripper." +
+                   robots[r].name + "' output");
+    }
+  }
+  if (!m.arc.wired()) outputs.fail("the arc enable output 'arc' is required");
+  if (!m.part_present.wired()) inputs.fail("the 'part_present' input is required (no job starts without a part)");
+  if (!m.estop_chain_ok.wired()) inputs.fail("the 'estop_chain_ok' input is required (1 = E-stop chain closed)");
+  return c;
+}
+
 FwConfig read(const fs::path& file, bool check_load) {
   const YamlValue root = YamlValue::load_file(file, "controller");
   root.allow_keys({"format", "name", "period", "overrun_limit", "lcm_url", "host_public_key",
                    "host_public_key_file", "job_capacity_mb", "telemetry_decimation", "rt",
-                   "bus_load_limit", "safety", "robots", "sim"});
+                   "bus_load_limit", "safety", "robots", "sim", "io"});
   require_format(root, kFormat);
   const fs::path dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
   FwConfig c;
@@ -415,6 +555,7 @@ FwConfig read(const fs::path& file, bool check_load) {
   }
   check_distinct_buses(c.robots, items);
   if (sim) check_against_cell(sim->at("cell"), *c.sim_cell, c.robots, items);
+  if (const auto io = root.find("io")) c.io = read_io(*io, c.robots, c.period);
 
   if (check_load) {
     for (std::size_t i = 0; i < c.robots.size(); ++i) {

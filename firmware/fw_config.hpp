@@ -38,9 +38,28 @@
 //            counts_per_torque: 1000000, rate: 1000}   # transfer robots
 //   sim:                           # the simulated board only
 //     cell: paper.yaml             # the cell as built: plant, calibration errors, disturbance
+//   io:                            # the linux board: a CiA 401 I/O module (firmware/cia401_io.hpp)
+//     can: {kind: socketcan, interface: can3, bitrate: 1000000}   # its own bus, no robot's
+//     node: 32
+//     output_bytes: 2              # RPDO1 length as the module maps it (8 outputs a byte)
+//     input_bytes: 2               # TPDO1 bytes holding inputs
+//     heartbeat_timeout_cycles: 50 # optional; default 0.2 s
+//     input_timeout_cycles: 25     # optional; default 0.1 s without a TPDO1 -> E-stop
+//     configure_node: true         # optional: write 0x1017, 0x1800:05, 0x6206/0x6207 by SDO
+//     heartbeat_producer_ms: 50    # optional; default a quarter of the heartbeat timeout
+//     tpdo_event_timer_ms: 20      # optional; default half the input timeout
+//     outputs:                     # bit 0..63, or {bit: N, invert: true}
+//       gripper.robot1: 0          # every transfer robot (one with 'ft') needs one
+//       clamp: 2                   # optional
+//       arc: 3                     # required
+//     inputs:
+//       part_present: 0            # required
+//       estop_chain_ok: 1          # required; 1 = chain closed
+//       collision.robot1: {bit: 4, invert: true}   # optional, per robot
 
 #include "common/can_bus_load.hpp"
 #include "common/robot_model.hpp"
+#include "firmware/cia401_io.hpp"
 
 #include <array>
 #include <cstdint>
@@ -96,6 +115,13 @@ struct FwRtConfig {
   bool lock_memory = true;
 };
 
+/// The linux board's discrete I/O: a CiA 401 module on its own SocketCAN bus. Signals are in
+/// `module` by robot index (the robots' order in this file).
+struct FwIoConfig {
+  FwCanConfig can;
+  Cia401IoConfig module;
+};
+
 struct FwConfig {
   std::filesystem::path file;  // where it was read from (for messages)
   std::string name;
@@ -110,12 +136,17 @@ struct FwConfig {
   FwSafetyConfig safety;
   std::vector<FwRobotConfig> robots;
   std::optional<std::filesystem::path> sim_cell;  // resolved path
+  std::optional<FwIoConfig> io;                    // the linux board's I/O module
 };
 
 /// Reads and checks a controller configuration (throws std::runtime_error naming file, line,
 /// key). Checks: known format, period in (0, 0.1], robots 1..8 with unique names, six unique
 /// nodes 1..127 per robot, counts_per_rad finite and non-zero, bus load of each robot's bus
-/// within bus_load_limit at the period (common/can_bus_load.hpp), key 32 bytes.
+/// within bus_load_limit at the period (common/can_bus_load.hpp), key 32 bytes; the io section:
+/// a socketcan bus no robot uses, node 1..127, every bit 0..63 inside its image and used once
+/// per direction, known robot names, a gripper output for every robot with an F/T sensor
+/// (the transfer robots), the arc output, the part-present and E-stop chain inputs, the
+/// module's heartbeat and TPDO timers shorter than the timeouts that watch them.
 FwConfig read_fw_config(const std::filesystem::path& file);
 
 // --- added by the deployment work (coweld busload shares the load model) ---------------------

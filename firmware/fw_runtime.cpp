@@ -4,10 +4,12 @@
 #include "board/linux/socketcan_bus.hpp"
 #include "board/sim/sim_cell_board.hpp"
 #include "common/cell_file.hpp"
+#include "firmware/cia401_io.hpp"
 #include "firmware/inproc_can_bus.hpp"
 #include "firmware/udp_can_bus.hpp"
 
 #include <cmath>
+#include <span>
 #include <stdexcept>
 
 namespace coweld::fw {
@@ -119,12 +121,14 @@ FwRuntime::FwRuntime(const FwConfig& config, const RuntimeOptions& options) : co
       }
     }
     clock_ = sim_board;
-    io_ = sim_board;
+    io_ = options.sim_io != nullptr ? options.sim_io : sim_board;
   } else {
-    if (!options.linux_io_absent_ok) {
+    if (!config_.io && !options.linux_io_absent_ok) {
       throw std::runtime_error(
-          "the linux board has no discrete I/O driver yet (grippers, fixture, arc, E-stop chain): "
-          "it can only run bring-up and latency checks (--no-io)");
+          config_.file.string() +
+          ": the linux board needs its discrete I/O (grippers, fixture, arc, part present, E-stop chain): "
+          "add an io section (a CiA 401 module, see data/controllers/paper-linux.yaml), or run bring-up "
+          "and latency checks only with --no-io");
     }
     for (std::size_t r = 0; r < nr; ++r) {
       const FwRobotConfig& fr = config_.robots[r];
@@ -155,7 +159,23 @@ FwRuntime::FwRuntime(const FwConfig& config, const RuntimeOptions& options) : co
       }
     }
     owned_clock_ = std::make_unique<board::LinuxClock>();
-    owned_io_ = std::make_unique<AbsentIo>();
+    if (config_.io && !options.linux_io_absent_ok) {
+      const FwIoConfig& fio = *config_.io;
+      auto bus = std::make_unique<SocketCanBus>();
+      const std::uint8_t node = fio.module.node;
+      const CanStatus st = bus->open(fio.can.interface.c_str(), std::span<const std::uint8_t>(&node, 1));
+      if (st != CanStatus::kOk) {
+        throw std::runtime_error("I/O module: SocketCAN " + fio.can.interface + ": " + to_string(st));
+      }
+      auto module = std::make_unique<Cia401Io>();
+      const Cia401Status ms = module->configure(fio.module, *bus);
+      if (ms != Cia401Status::kOk) throw std::runtime_error(std::string("I/O module: ") + to_string(ms));
+      io_module_ = module.get();
+      io_bus_ = std::move(bus);
+      owned_io_ = std::move(module);
+    } else {
+      owned_io_ = std::make_unique<AbsentIo>();
+    }
     clock_ = owned_clock_.get();
     io_ = owned_io_.get();
   }
@@ -173,6 +193,7 @@ FwRuntime::~FwRuntime() { stop(); }
 void FwRuntime::start_inline() {
   if (started_) return;
   const std::int64_t t0 = clock_->now_ns();
+  if (io_module_ != nullptr) io_module_->start();
   controller_->start(t0);
   executive_->start_at(t0 + executive_->config().period_ns);
   started_ = true;

@@ -10,10 +10,12 @@
 //    configured port 0 means "the simulated sensor"). Runs on virtual time, as fast as it can
 //    or paced (sim_speed).
 //  - linux: the Linux clock (CLOCK_MONOTONIC, absolute sleeps), SocketCAN or cannelloni UDP
-//    buses, F/T sensors at their addresses. Its discrete I/O (grippers, fixture, arc, E-stop
-//    chain) needs a cell-specific driver that does not exist yet, so the linux board refuses
-//    to build unless `linux_io_absent_ok` is set (bring-up and latency runs only: the job
-//    cannot start without a workpiece signal).
+//    buses, F/T sensors at their addresses, and the discrete I/O (grippers, fixture, arc,
+//    part present, E-stop chain, collision sensors) on the CiA 401 module of the
+//    configuration's io section (firmware/cia401_io.hpp) on its own SocketCAN bus. Without an
+//    io section the linux board refuses to build unless `linux_io_absent_ok` is set; with it
+//    set the I/O is absent even when configured (bring-up and latency runs only: outputs go
+//    nowhere and no job can start, there is never a workpiece).
 // Start-up work only here (may throw std::runtime_error naming what failed).
 
 #include "board/port.hpp"
@@ -37,6 +39,8 @@ class SimCellBoard;
 
 namespace coweld::fw {
 
+class Cia401Io;
+
 enum class BoardKind : std::uint8_t { sim, linux };
 
 struct RuntimeOptions {
@@ -44,6 +48,9 @@ struct RuntimeOptions {
   double sim_speed = 0.0;          // sim: max virtual/wall time ratio, 0 = as fast as possible
   double sim_substep = 1e-4;       // sim: plant integration step, s
   bool linux_io_absent_ok = false; // linux: run without discrete I/O (see above)
+  /// sim: the controller's discrete I/O instead of the simulated cell's (tests put a CiA 401
+  /// module in front of the cell this way); nullptr = the cell's. Must outlive the runtime.
+  board::BoardIo* sim_io = nullptr;
 };
 
 /// The controller's configuration for the RT core, from the file's (robots, safety, timing).
@@ -73,6 +80,8 @@ class FwRuntime {
   /// The simulated cell (sim board only, else nullptr).
   sim::SimCellBoard* sim_board() noexcept { return sim_board_owned_.get(); }
   const CellModel* sim_cell() const noexcept { return sim_cell_.get(); }
+  /// The linux board's CiA 401 I/O module driver (nullptr without one).
+  Cia401Io* io_module() noexcept { return io_module_; }
 
  private:
   FwConfig config_;
@@ -81,7 +90,9 @@ class FwRuntime {
   std::vector<std::unique_ptr<InprocCanBus>> inproc_buses_;    // sim: both ends of each bus
   std::unique_ptr<CellModel> sim_cell_;
   std::unique_ptr<board::BoardClock> owned_clock_;  // linux
+  std::unique_ptr<CanBus> io_bus_;                  // linux: the I/O module's bus (outlives it)
   std::unique_ptr<board::BoardIo> owned_io_;        // linux
+  Cia401Io* io_module_ = nullptr;                   // owned_io_ when it is the module
   std::unique_ptr<sim::SimCellBoard> sim_board_owned_;
   board::BoardClock* clock_ = nullptr;
   board::BoardIo* io_ = nullptr;

@@ -1,6 +1,8 @@
 // coweld-fw: the controller firmware program.
 //
-//   coweld-fw --board sim|linux --config FILE [--host-key FILE] [--allow-non-rt]
+//   coweld-fw --board sim|linux --config FILE [--host-key FILE] [--allow-non-rt] [--no-io]
+//             --board linux needs the config's io section (the CiA 401 I/O module) or --no-io
+//             (bring-up and latency checks only: no discrete I/O, no job can start)
 //   coweld-fw --check-config FILE          parse and check a configuration, print a summary
 //   coweld-fw --print-state-machine        every transition, one per line
 //   coweld-fw --preflight --config FILE [--fix]   is this board ready? (firmware/preflight.hpp)
@@ -73,6 +75,10 @@ void print_summary(const coweld::fw::FwConfig& c) {
     std::printf("  %-8s %-10s can %-9s %s%s\n", r.name.c_str(), r.model.name.c_str(), coweld::fw::to_string(r.can.kind),
                 r.can.interface.c_str(), r.ft ? "  F/T" : "");
   }
+  if (c.io) {
+    std::printf("  io       CiA 401 node %u on %s, %u output / %u input bytes\n", unsigned{c.io->module.node},
+                c.io->can.interface.c_str(), unsigned{c.io->module.output_bytes}, unsigned{c.io->module.input_bytes});
+  }
 }
 
 }  // namespace
@@ -104,7 +110,9 @@ int main(int argc, char** argv) {
                  "Keep the last accepted host sequence number here across restarts (e.g. /var/lib/coweld)");
   app.add_option("--lcm-url", lcm_url, "LCM URL (overrides the configuration's lcm_url)");
   app.add_flag("--allow-non-rt", allow_non_rt, "Run even when memory locking, SCHED_FIFO or pinning fail");
-  app.add_flag("--no-io", no_io, "linux board: run without discrete I/O (bring-up and latency checks only)");
+  app.add_flag("--no-io", no_io,
+               "linux board: run without discrete I/O, even when the config has an io section (bring-up and "
+               "latency checks only)");
   app.add_option("--sim-speed", sim_speed, "sim board: max simulated/wall time ratio (0 = as fast as possible)")
       ->check(CLI::NonNegativeNumber);
   app.add_option("--run-for", run_for, "Exit after this many seconds (0 = until SIGINT/SIGTERM)")
@@ -147,6 +155,17 @@ int main(int argc, char** argv) {
               << ": no host public key (host_public_key, host_public_key_file or --host-key): "
                  "without it no job could ever be accepted\n";
     return 2;
+  }
+  if (board == "linux" && !config.io && !no_io) {
+    std::cerr << "coweld-fw: " << config.file.string()
+              << ": --board linux needs an io section (the CiA 401 I/O module: grippers, clamp, arc, part "
+                 "present, E-stop chain) in the configuration, or --no-io for bring-up and latency checks "
+                 "without discrete I/O\n";
+    return 2;
+  }
+  if (board == "linux" && config.io && no_io) {
+    std::cerr << "coweld-fw: --no-io: the configured I/O module (" << config.io->can.interface
+              << ") is not used; no job can start\n";
   }
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);

@@ -192,7 +192,7 @@ PreflightCheck check_isolation(int cpu, const std::string& cmdline, const std::o
               boot_fix);
 }
 
-PreflightCheck check_can(const FwCanConfig& can, const CanProbe& p) {
+PreflightCheck check_can(const FwCanConfig& can, const CanProbe& p, const std::string& config_key) {
   const std::string name = "can:" + can.interface;
   const auto want = static_cast<std::uint32_t>(can.bitrate);
   const std::string w = std::to_string(want);
@@ -213,7 +213,7 @@ PreflightCheck check_can(const FwCanConfig& can, const CanProbe& p) {
   }
   if (!p.is_can) {
     return make(name, CheckStatus::fail, i + " is not a CAN interface",
-                "correct robots[].can.interface in the config (ip -details link show lists the CAN ones)");
+                "correct " + config_key + " in the config (ip -details link show lists the CAN ones)");
   }
   if (!p.up) return make(name, CheckStatus::fail, i + " is down (the config wants " + w + " bit/s)", up_fix);
   if (!p.lib) {
@@ -428,17 +428,20 @@ PreflightReport run_preflight(const FwConfig* config, const std::string& config_
                                        read_text("/sys/devices/system/cpu/isolated"), static_cast<int>(online)));
   rep.checks.push_back(check_clock());
   if (config == nullptr) return rep;
+  auto socketcan = [&](const FwCanConfig& can, const std::string& key) {
+    CanProbe p = probe_can(can.interface);
+    PreflightCheck c = check_can(can, p, key);
+    if (c.status == CheckStatus::fail && options.fix && p.af_can && p.exists && p.is_can) {
+      const std::string why = fix_can(can.interface, static_cast<std::uint32_t>(can.bitrate));
+      p = probe_can(can.interface);
+      c = check_can(can, p, key);
+      c.detail += why.empty() ? " (after --fix)" : " (--fix: " + why + ")";
+    }
+    rep.checks.push_back(std::move(c));
+  };
   for (const auto& r : config->robots) {
     if (r.can.kind == CanKind::socketcan) {
-      CanProbe p = probe_can(r.can.interface);
-      PreflightCheck c = check_can(r.can, p);
-      if (c.status == CheckStatus::fail && options.fix && p.af_can && p.exists && p.is_can) {
-        const std::string why = fix_can(r.can.interface, static_cast<std::uint32_t>(r.can.bitrate));
-        p = probe_can(r.can.interface);
-        c = check_can(r.can, p);
-        c.detail += why.empty() ? " (after --fix)" : " (--fix: " + why + ")";
-      }
-      rep.checks.push_back(std::move(c));
+      socketcan(r.can, "robots[].can.interface");
     } else {
       const std::string what = r.can.kind == CanKind::inproc ? "in-process bus: the simulated board only"
                                                              : "UDP (cannelloni) bus " + r.can.remote + ": not checked";
@@ -446,6 +449,8 @@ PreflightReport run_preflight(const FwConfig* config, const std::string& config_
                                 what, r.can.kind == CanKind::inproc ? "use kind: socketcan on a board" : ""));
     }
   }
+  // The I/O module's bus (its own interface: fw_config refuses a robot's).
+  if (config->io) socketcan(config->io->can, "io.can.interface");
   for (const auto& r : config->robots) {
     if (r.ft) rep.checks.push_back(check_ft(r.name, *r.ft, options.ft_wait));
   }

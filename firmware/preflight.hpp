@@ -12,8 +12,9 @@
 //               nohz_full= on /proc/cmdline); WARN only: the controller runs without it, with
 //               more jitter
 //   clock       the clocksource (WARN only)
-//   can:<if>    per socketcan bus: AF_CAN in the kernel, the interface exists, is a CAN
-//               device, is up, at the configured bitrate (libsocketcan), not bus-off.
+//   can:<if>    per socketcan bus (the robots' and the io section's I/O module's): AF_CAN in
+//               the kernel, the interface exists, is a CAN device, is up, at the configured
+//               bitrate (libsocketcan), not bus-off.
 //               --fix sets the bitrate and brings it up (libsocketcan, needs CAP_NET_ADMIN)
 //   ft:<robot>  per F/T sensor: an EtherDAQ start request is sent and a record must arrive
 //               within ft_wait seconds (the sensor is stopped again afterwards)
@@ -84,7 +85,9 @@ struct CanProbe {
   std::optional<int> state;              // can_get_state: CAN_STATE_* of linux/can/netlink.h
 };
 
-PreflightCheck check_can(const FwCanConfig& can, const CanProbe& probe);
+/// config_key names the setting to correct when the interface is not a CAN one.
+PreflightCheck check_can(const FwCanConfig& can, const CanProbe& probe,
+                         const std::string& config_key = "robots[].can.interface");
 
 // --- probes of this machine ------------------------------------------------------------------
 

@@ -49,3 +49,31 @@ robots:
                      166886.05360752725, 166886.05360752725, 166886.05360752725]
     zero_counts: [0, 0, 0, 0, 0, 0]
     heartbeat_timeout: 0.2
+
+# The cell's discrete I/O: a CANopen CiA 401 module with 16 digital inputs and 16 digital
+# outputs (24 V), node 32, on a CAN bus of its own (can3: the robots' CANopen masters read every
+# frame of their bus, so the module cannot share one). At start and after every boot-up of the
+# module the controller writes its heartbeat time (0x1017), its TPDO1 event timer (0x1800:05) and
+# the communication-error reaction of every output (0x6206/0x6207: grippers and clamp hold,
+# the arc goes off), then starts it (NMT). The E-stop reads active while the chain input is
+# open, no TPDO1 came for input_timeout_cycles, or the heartbeat is lost or not operational.
+io:
+  can: {kind: socketcan, interface: can3, bitrate: 1000000}
+  node: 32
+  output_bytes: 2               # 16 outputs: RPDO1 = 0x6200 sub 1..2
+  input_bytes: 2                # 16 inputs:  TPDO1 = 0x6000 sub 1..2
+  heartbeat_timeout_cycles: 50  # 0.2 s at 4 ms
+  input_timeout_cycles: 25      # 0.1 s without the inputs -> E-stop
+  heartbeat_producer_ms: 50     # the module's heartbeat, four per timeout
+  tpdo_event_timer_ms: 20       # the inputs at least every 20 ms, and on every change
+  outputs:                      # bit 0..15 = DO1..DO16
+    gripper.robot1: 0           # 1 = close (robot1 and robot2 carry the pipe)
+    gripper.robot2: 1
+    clamp: 2                    # 1 = clamp the pipe in its fixture
+    arc: 3                      # 1 = arc enable of the power source (robot3 welds)
+  inputs:                       # bit 0..15 = DI1..DI16
+    part_present: 0             # 1 = a pipe in the fixture (inductive sensor)
+    estop_chain_ok: 1           # 1 = E-stop chain closed (safety relay's feedback contact)
+    collision.robot1: {bit: 2, invert: true}   # breakaway sensors open on a collision
+    collision.robot2: {bit: 3, invert: true}
+    collision.robot3: {bit: 4, invert: true}

@@ -5,7 +5,9 @@
 #include "temp_dir.hpp"
 #include "common/data_paths.hpp"
 #include "common/yaml_reader.hpp"
+#include "firmware/cia401_io.hpp"
 #include "firmware/fw_config.hpp"
+#include "firmware/inproc_can_bus.hpp"
 
 #include <gtest/gtest.h>
 
@@ -303,6 +305,123 @@ TEST(FwConfig, KeyErrors) {
                "k.pub", "not a key\n");
   expect_error(kBase + "host_public_key: " + kKeyHex + "\nhost_public_key_file: k.pub\n", 16,
                "controller.host_public_key_file", "not both", "k.pub", kKeyHex);
+}
+
+// An io section after kBase (line 15 on).
+const std::string kIo =
+    "io:\n"                                          // 15
+    "  can: {kind: socketcan, interface: can2}\n"    // 16
+    "  node: 32\n"                                   // 17
+    "  output_bytes: 2\n"                            // 18
+    "  input_bytes: 2\n"                             // 19
+    "  outputs:\n"                                   // 20
+    "    gripper.a: 0\n"                             // 21
+    "    clamp: 2\n"                                 // 22
+    "    arc: {bit: 11, invert: true}\n"             // 23
+    "  inputs:\n"                                    // 24
+    "    part_present: 0\n"                          // 25
+    "    estop_chain_ok: 1\n"                        // 26
+    "    collision.b: {bit: 5, invert: true}\n";     // 27
+
+TEST(FwConfig, IoSectionReads) {
+  TempDir dir;
+  const FwConfig c = read_fw_config(dir.write("c.yaml", kBase + kIo));
+  ASSERT_TRUE(c.io.has_value());
+  const Cia401IoConfig& m = c.io->module;
+  EXPECT_EQ(c.io->can.kind, CanKind::socketcan);
+  EXPECT_EQ(c.io->can.interface, "can2");
+  EXPECT_EQ(m.node, 32);
+  EXPECT_EQ(m.output_bytes, 2);
+  EXPECT_EQ(m.input_bytes, 2);
+  EXPECT_EQ(m.gripper[0].bit, 0);
+  EXPECT_FALSE(m.gripper[0].invert);
+  EXPECT_FALSE(m.gripper[1].wired());  // b has no gripper
+  EXPECT_EQ(m.clamp.bit, 2);
+  EXPECT_EQ(m.arc.bit, 11);
+  EXPECT_TRUE(m.arc.invert);
+  EXPECT_EQ(m.part_present.bit, 0);
+  EXPECT_EQ(m.estop_chain_ok.bit, 1);
+  EXPECT_FALSE(m.collision[0].wired());
+  EXPECT_EQ(m.collision[1].bit, 5);
+  EXPECT_TRUE(m.collision[1].invert);
+  // Defaults at 2 ms: 0.2 s heartbeat timeout = 100 cycles, 0.1 s input timeout = 50 cycles;
+  // the module's timers a quarter and a half of them.
+  EXPECT_EQ(m.heartbeat_timeout_cycles, 100u);
+  EXPECT_EQ(m.input_timeout_cycles, 50u);
+  EXPECT_EQ(m.heartbeat_producer_ms, 50);
+  EXPECT_EQ(m.tpdo_event_timer_ms, 50);
+  EXPECT_TRUE(m.configure_node);
+  // What the driver accepts.
+  InprocCanBus bus;
+  Cia401Io io;
+  EXPECT_EQ(io.configure(m, bus.master()), Cia401Status::kOk);
+  EXPECT_FALSE(read_fw_config(dir.write("d.yaml", kBase)).io.has_value());
+}
+
+TEST(FwConfig, ShippedLinuxConfigHasItsIoModule) {
+  TempDir dir;
+  std::ifstream in(shipped("paper-linux.yaml"));
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  dir.write("host.pub", kKeyHex + "\n");
+  const FwConfig c = read_fw_config(dir.write("controller.yaml", text));
+  ASSERT_TRUE(c.io.has_value());
+  const Cia401IoConfig& m = c.io->module;
+  EXPECT_EQ(m.node, 32);
+  EXPECT_EQ(c.io->can.interface, "can3");
+  for (const auto& r : c.robots) EXPECT_NE(r.can.interface, c.io->can.interface);
+  EXPECT_EQ(m.output_bytes, 2);
+  EXPECT_EQ(m.input_bytes, 2);
+  EXPECT_TRUE(m.gripper[0].wired() && m.gripper[1].wired());  // the transfer robots
+  EXPECT_TRUE(m.arc.wired() && m.part_present.wired() && m.estop_chain_ok.wired());
+  for (int r = 0; r < 3; ++r) EXPECT_TRUE(m.collision[static_cast<std::size_t>(r)].wired()) << r;
+  EXPECT_EQ(m.heartbeat_timeout_cycles, 50u);
+  EXPECT_EQ(m.input_timeout_cycles, 25u);
+  InprocCanBus bus;
+  Cia401Io io;
+  EXPECT_EQ(io.configure(m, bus.master()), Cia401Status::kOk);
+}
+
+TEST(FwConfig, IoErrorsNameFileLineAndKey) {
+  const std::string base = kBase + kIo;
+  expect_error(replaced(base, "    clamp: 2\n", "    clamp: 0\n"), 22, "controller.io.outputs.clamp",
+               "output bit 0 is also 'gripper.a''s");
+  expect_error(replaced(base, "    estop_chain_ok: 1\n", "    estop_chain_ok: 0\n"), 26,
+               "controller.io.inputs.estop_chain_ok", "input bit 0 is also 'part_present''s");
+  expect_error(replaced(base, "gripper.a: 0", "gripper.robot9: 0"), 21, "controller.io.outputs.gripper.robot9",
+               "unknown robot 'robot9' (this config's robots: a, b)");
+  expect_error(replaced(base, "collision.b:", "collision.c:"), 27, "controller.io.inputs.collision.c",
+               "unknown robot 'c'");
+  expect_error(replaced(base, "    arc: {bit: 11, invert: true}\n", ""), 20, "controller.io.outputs",
+               "'arc' is required");
+  expect_error(replaced(base, "    part_present: 0\n", ""), 24, "controller.io.inputs", "'part_present'");
+  expect_error(replaced(base, "    estop_chain_ok: 1\n", ""), 24, "controller.io.inputs", "'estop_chain_ok'");
+  expect_error(replaced(base, "arc: {bit: 11,", "arc: {bit: 16,"), 23, "controller.io.outputs.arc.bit",
+               "beyond the 16 output bits of 2 bytes");
+  expect_error(replaced(base, "arc: {bit: 11,", "arc: {bit: 64,"), 23, "controller.io.outputs.arc.bit", "[0, 63]");
+  expect_error(replaced(base, "arc: {bit: 11, invert: true}", "arc: {bit: 11, inverted: true}"), 23,
+               "controller.io.outputs.arc.inverted", "unknown key");
+  expect_error(replaced(base, "    clamp: 2\n", "    lamp: 2\n"), 22, "controller.io.outputs.lamp",
+               "unknown output 'lamp'");
+  expect_error(replaced(base, "    clamp: 2\n", "    gripper.a: 3\n"), 22, "controller.io.outputs.gripper.a",
+               "given twice");
+  expect_error(replaced(base, "interface: can2}", "interface: can1}"), 16, "controller.io.can",
+               "robot 'b''s bus");
+  expect_error(replaced(base, "{kind: socketcan, interface: can2}", "{kind: udp, local_port: 1, remote: \"a:1\"}"), 16,
+               "controller.io.can.kind", "must be socketcan");
+  expect_error(replaced(base, "  node: 32\n", "  node: 0\n"), 17, "controller.io.node", "[1, 127]");
+  expect_error(replaced(base, "  node: 32\n", ""), 15, "controller.io", "node");
+  expect_error(replaced(base, "  node: 32\n", "  node: 32\n  input_timeout_cycles: 5\n  tpdo_event_timer_ms: 10\n"),
+               19, "controller.io.tpdo_event_timer_ms", "shorter than the input timeout (5 cycles, 10.000 ms)");
+  expect_error(replaced(base, "  node: 32\n", "  node: 32\n  heartbeat_timeout_cycles: 10\n  heartbeat_producer_ms: 20\n"),
+               19, "controller.io.heartbeat_producer_ms", "shorter than the heartbeat timeout (10 cycles, 20.000 ms)");
+  expect_error(replaced(base, "  node: 32\n", "  node: 32\n  nodes: 3\n"), 18, "controller.io.nodes", "unknown key");
+  // A robot with an F/T sensor is a transfer robot: it needs a gripper (a has one, b not).
+  {
+    TempDir dir;
+    EXPECT_NO_THROW((void)read_fw_config(dir.write("c.yaml", replaced(base, "  - name: b\n", "    ft: {port: 49152}\n  - name: b\n"))));
+  }
+  expect_error(kBase + "    ft: {port: 49152}\n" + kIo, 21, "controller.io.outputs",
+               "robot 'b' has an F/T sensor (a transfer robot): it needs a 'gripper.b' output");
 }
 
 TEST(FwConfig, CanKindNames) {

@@ -2,14 +2,18 @@
 // the executive, the controller, the CANopen masters and F/T drivers allocates nothing), and
 // every path an operator or a fault takes through a running job: pause/resume, stop along the
 // path, E-stop command and input, a drive's EMCY, a silent F/T sensor, a load while welding,
-// a start away from the job's start.
+// a start away from the job's start; and the discrete I/O through a CiA 401 module (no part
+// present, the E-stop chain opening mid-job).
 #include "alloc_counter.hpp"
 #include "board/sim/sim_cell_board.hpp"
+#include "board/sim/sim_cia401_node.hpp"
 #include "common/cell_file.hpp"
 #include "common/data_paths.hpp"
 #include "common/job_format.hpp"
+#include "firmware/cia401_io.hpp"
 #include "firmware/fw_config.hpp"
 #include "firmware/fw_runtime.hpp"
+#include "firmware/inproc_can_bus.hpp"
 #include "host/plan/planner.hpp"
 #include "paper_job.hpp"
 
@@ -253,6 +257,146 @@ TEST_F(Running, LoadWhileWeldingIsBusyAndTheRunningJobIsUntouched) {
   EXPECT_EQ(rt_->store().generation(), gen);
   EXPECT_FALSE(rt_->store().load_pending());  // the staging slot is free again
   EXPECT_TRUE(cycles_until(State::done, 20000)) << describe(*rt_);
+}
+
+// The simulated cell's discrete I/O behind a (simulated) CiA 401 module, as on the linux board:
+// the controller talks to firmware/cia401_io; outputs reach the cell's plant too (the grasp
+// needs them) and only the module's inputs count.
+class ModuleInFrontOfCell final : public board::BoardIo {
+ public:
+  static constexpr double kPeriod = 0.005;  // paper-sim's
+
+  ModuleInFrontOfCell() : node_(node_config(), bus_.device()) {
+    Cia401IoConfig c;
+    c.node = 32;
+    c.output_bytes = 2;
+    c.input_bytes = 2;
+    c.gripper[0] = {0, false};
+    c.gripper[1] = {1, false};
+    c.clamp = {2, false};
+    c.arc = {3, false};
+    c.part_present = {0, false};
+    c.estop_chain_ok = {1, false};
+    for (std::size_t r = 0; r < 3; ++r) c.collision[r] = {static_cast<std::int8_t>(4 + r), false};
+    c.heartbeat_producer_ms = 20;
+    c.tpdo_event_timer_ms = 20;
+    configured_ = io_.configure(c, bus_.master()) == Cia401Status::kOk;
+    node_.set_input(1, true);  // chain closed
+  }
+  static sim::SimCia401Config node_config() {
+    sim::SimCia401Config s;
+    s.node = 32;
+    return s;
+  }
+  bool configured() const { return configured_; }
+  void attach(sim::SimCellBoard& cell) { cell_ = &cell; }
+  /// Before the controller runs: start the module and cycle it until it is up.
+  bool bring_up() {
+    io_.start();
+    for (int k = 0; k < 200 && io_.estop_input(); ++k) cycle();
+    return !io_.estop_input();
+  }
+  sim::SimCia401Node& node() { return node_; }
+  Cia401Io& io() { return io_; }
+
+  void cycle() noexcept override {
+    node_.step(t_);  // answers what the driver sent last cycle
+    t_ += kPeriod;
+    io_.cycle();
+  }
+  void set_gripper(int robot, bool closed) noexcept override {
+    io_.set_gripper(robot, closed);
+    cell_->set_gripper(robot, closed);
+  }
+  void set_fixture_clamp(bool clamped) noexcept override {
+    io_.set_fixture_clamp(clamped);
+    cell_->set_fixture_clamp(clamped);
+  }
+  void set_arc(bool on) noexcept override {
+    io_.set_arc(on);
+    cell_->set_arc(on);
+  }
+  bool workpiece_at_start(const Pose& t_wo) noexcept override {
+    return io_.workpiece_at_start(t_wo) && cell_->workpiece_at_start(t_wo);
+  }
+  bool estop_input() const noexcept override { return io_.estop_input(); }
+  std::uint32_t collision_inputs() const noexcept override { return io_.collision_inputs(); }
+
+ private:
+  InprocCanBus bus_;
+  Cia401Io io_;
+  sim::SimCia401Node node_;
+  sim::SimCellBoard* cell_ = nullptr;
+  double t_ = 0.0;
+  bool configured_ = false;
+};
+
+class ThroughIoModule : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(module_.configured());
+    RuntimeOptions o;
+    o.sim_io = &module_;
+    rt_ = std::make_unique<FwRuntime>(read_fw_config(data_dir() / "controllers" / "paper-sim.yaml"), o);
+    module_.attach(*rt_->sim_board());
+    ASSERT_TRUE(module_.bring_up());
+    rt_->start_inline();
+    ASSERT_TRUE(until(State::idle, 400)) << describe(*rt_);
+    std::uint8_t slot = 0;
+    std::string why;
+    ASSERT_TRUE(stage(*rt_, paper_job_bytes(), slot, why)) << why;
+    ASSERT_TRUE(rt_->controller().post(Command{CommandKind::load, 1, slot}));
+    run(1);
+    ASSERT_EQ(rt_->controller().state(), State::job_loaded) << describe(*rt_);
+  }
+  bool until(State s, int limit) {
+    for (int k = 0; k < limit && rt_->controller().state() != s; ++k) run(1);
+    return rt_->controller().state() == s;
+  }
+  void run(int n) {
+    TelemetrySample t;
+    for (int k = 0; k < n; ++k) {
+      rt_->run_cycles(1);
+      while (rt_->controller().pop_telemetry(t)) {}
+    }
+  }
+
+  ModuleInFrontOfCell module_;  // outlives the runtime
+  std::unique_ptr<FwRuntime> rt_;
+};
+
+TEST_F(ThroughIoModule, NoPartPresentNoApproach) {
+  ASSERT_FALSE(module_.io().part_present());
+  ASSERT_TRUE(rt_->controller().post(Command{CommandKind::start, 2, 0}));
+  // Up through enabling and ready; the approach begins only with the part in the fixture.
+  for (int k = 0; k < 2000 && rt_->controller().state() != State::fault; ++k) {
+    run(1);
+    ASSERT_NE(rt_->controller().state(), State::approach) << "approach without a part";
+  }
+  EXPECT_EQ(rt_->controller().state(), State::fault) << describe(*rt_);
+  EXPECT_EQ(rt_->controller().machine().latched_cause().kind, FaultKind::software);
+  EXPECT_FALSE(module_.node().output(3));  // no arc
+}
+
+TEST_F(ThroughIoModule, ChainOpeningMidJobStopsTheRobots) {
+  module_.node().set_input(0, true);  // part present
+  ASSERT_TRUE(rt_->controller().post(Command{CommandKind::start, 2, 0}));
+  ASSERT_TRUE(until(State::approach, 2000)) << describe(*rt_);
+  run(100);
+  ASSERT_EQ(rt_->controller().state(), State::approach) << describe(*rt_);
+  module_.node().set_input(1, false);  // E-stop pressed: the chain opens
+  int n = 0;
+  while (rt_->controller().state() != State::estop && n < 50) {
+    run(1);
+    ++n;
+  }
+  ASSERT_EQ(rt_->controller().state(), State::estop) << describe(*rt_);
+  EXPECT_LE(n, 3);  // the module sends the change at once; the driver reads it the next cycle
+  EXPECT_EQ(rt_->controller().machine().latched_cause().kind, FaultKind::estop_input);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(rt_->controller().master(r).request(), DriveRequest::kQuickStop);
+  run(2);
+  EXPECT_FALSE(module_.node().output(3));  // arc off on the wire
+  EXPECT_EQ(module_.io().trip(), Cia401Trip::kChainOpen);
 }
 
 TEST(FwAdmission, RefusesAJobForAnotherCell) {
