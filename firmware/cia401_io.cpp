@@ -76,6 +76,7 @@ Cia401Status Cia401Io::configure(const Cia401IoConfig& c, CanBus& bus) noexcept 
     return Cia401Status::kInvalidConfig;
   }
   if (!c.arc.wired() || !c.part_present.wired() || !c.estop_chain_ok.wired()) return Cia401Status::kInvalidConfig;
+  if (c.arc.invert || c.estop_chain_ok.invert || c.rpdo_deadline_ms == 0) return Cia401Status::kInvalidConfig;
   if (c.heartbeat_timeout_cycles == 0 || c.input_timeout_cycles == 0 || c.nmt_retry_cycles == 0 ||
       c.sdo_timeout_cycles == 0) {
     return Cia401Status::kInvalidConfig;
@@ -103,6 +104,10 @@ Cia401Status Cia401Io::configure(const Cia401IoConfig& c, CanBus& bus) noexcept 
   if (config_.configure_node) {
     sdo_[sdo_count_++] = {kObjProducerHeartbeat, 0, 2, config_.heartbeat_producer_ms};
     sdo_[sdo_count_++] = {kObjTpdo1Communication, kSubEventTimer, 2, config_.tpdo_event_timer_ms};
+    // The module must notice a lost master by itself: an RPDO1 deadline, and a communication
+    // error takes it to pre-operational, where the error reaction below applies.
+    sdo_[sdo_count_++] = {kObjRpdo1Communication, kSubEventTimer, 2, config_.rpdo_deadline_ms};
+    sdo_[sdo_count_++] = {kObjErrorBehaviour, 1, 1, kErrorBehaviourPreOperational};
     // Error mode: 1 = the output takes its error value on a communication error, 0 = it holds.
     // Grippers and clamp hold (dropping the part is never the safe reaction), the arc goes to
     // its "off" level, unwired outputs to 0 (the profile's default).
@@ -272,7 +277,9 @@ void Cia401Io::update_trip() noexcept {
     trip_ = Cia401Trip::kConfigFailed;
   } else if (!heartbeat_ok) {
     trip_ = Cia401Trip::kHeartbeatLost;
-  } else if (nmt_ != NmtState::kOperational) {
+  } else if (nmt_ != NmtState::kOperational || phase_ != Cia401Phase::kOperational) {
+    // Also while our own bring-up has not finished: a module that was running before the
+    // controller started has not been given its error reaction yet.
     trip_ = Cia401Trip::kNotOperational;
   } else if (!inputs_ok) {
     trip_ = Cia401Trip::kInputsStale;
@@ -298,7 +305,10 @@ void Cia401Io::cycle() noexcept {
     CanFrame out;
     out.id = cia402::cob_rpdo1(config_.node);
     out.dlc = config_.output_bytes;
-    for (std::uint8_t i = 0; i < config_.output_bytes; ++i) out.data[i] = static_cast<std::uint8_t>(outputs_ >> (8 * i));
+    // Tripped: the arc is off on the wire at once, not a cycle later (the controller's own
+    // reaction reaches set_arc() only in the next cycle).
+    const std::uint64_t image = trip_ != Cia401Trip::kNone ? outputs_ & ~bit_mask(config_.arc) : outputs_;
+    for (std::uint8_t i = 0; i < config_.output_bytes; ++i) out.data[i] = static_cast<std::uint8_t>(image >> (8 * i));
     send(out);
   }
 }

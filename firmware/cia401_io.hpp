@@ -79,6 +79,10 @@ struct Cia401IoConfig {
   bool configure_node = true;
   std::uint16_t heartbeat_producer_ms = 50;  // 0x1017
   std::uint16_t tpdo_event_timer_ms = 20;    // 0x1800:05
+  /// 0x1400:05, the module's deadline for RPDO1: no RPDO1 for this long is a communication
+  /// error, on which (0x1029:01 = 0, pre-operational) the outputs take the 0x6206/0x6207
+  /// reaction. Without it a module whose master died keeps the last outputs: the arc on.
+  std::uint16_t rpdo_deadline_ms = 20;
 };
 
 enum class Cia401Status : std::uint8_t { kOk, kInvalidConfig, kNotConfigured };
@@ -108,13 +112,15 @@ const char* to_string(Cia401Trip t) noexcept;
 class Cia401Io final : public board::BoardIo {
  public:
   static constexpr std::size_t kMaxFramesPerCycle = 64;  // received frames handled per cycle
-  static constexpr std::size_t kMaxSdoWrites = 2 + 2 * 8;
+  static constexpr std::size_t kMaxSdoWrites = 4 + 2 * 8;
 
   Cia401Io() noexcept = default;
 
   /// Start-up. kInvalidConfig for: node outside 1..127, byte counts outside 1..8, a bit
   /// outside the image (>= 8 * bytes) or used twice in one direction, the arc output, the
-  /// part-present or the chain input not wired, a zero timeout.
+  /// part-present or the chain input not wired, a zero timeout or RPDO deadline, and an
+  /// inverted arc output or chain input (both must be active-high: a module powering up with
+  /// its outputs at 0 must not light the arc, a broken wire must read as an open chain).
   Cia401Status configure(const Cia401IoConfig& config, CanBus& bus) noexcept;
   /// Begin the bring-up (SDO configuration, NMT start) at the next cycle.
   void start() noexcept;
@@ -214,6 +220,9 @@ inline constexpr std::uint16_t kObjTpdo1Communication = 0x1800;  // sub 5: event
 inline constexpr std::uint8_t kSubEventTimer = 5;
 inline constexpr std::uint16_t kObjErrorMode8 = 0x6206;   // sub n: output byte n, 1 = go to error value
 inline constexpr std::uint16_t kObjErrorValue8 = 0x6207;  // sub n: output byte n, the error value
+inline constexpr std::uint16_t kObjRpdo1Communication = 0x1400;  // sub 5: deadline (event timer), ms
+inline constexpr std::uint16_t kObjErrorBehaviour = 0x1029;       // sub 1: communication error
+inline constexpr std::uint8_t kErrorBehaviourPreOperational = 0;
 inline constexpr std::uint16_t kObjReadInput8 = 0x6000;
 inline constexpr std::uint16_t kObjWriteOutput8 = 0x6200;
 

@@ -167,6 +167,10 @@ void ControlPipeline::step(const PipelineSetpoint& sp, const PipelineMeasurement
     const Pose t_wo_est = object_pose_estimate(tcp_meas[ri], m.wrench_tcp[ri], c.grasp_stiffness,
                                                c.robots[ri].grip_in_object);
     low_pass_pose(t_wo_est * out.t_wo_corrected.inverse(), estimate_alpha_, estimate_delta_);
+    // Bounded like the object correction: a bad wrench (a tare error, a loose sensor) must not
+    // drive the torch away by more than the impedance loops could.
+    const double shift = estimate_delta_.translation().norm();
+    if (shift > kMaxObjectOffset) estimate_delta_.translation() *= kMaxObjectOffset / shift;
     engage_progress_ = std::min(1.0, engage_progress_ + c.dt / kReleaseBlendTime);
     const double u = engage_progress_;
     out.t_wo_weld = scaled_delta(estimate_delta_, u * u * (3.0 - 2.0 * u)) * out.t_wo_corrected;

@@ -413,6 +413,11 @@ void read_io_map(const YamlValue& map, bool outputs, std::uint8_t bytes, const s
              (outputs ? "gripper.<robot>, clamp, arc" : "part_present, estop_chain_ok, collision.<robot>") + ")");
     }
     *slot = read_io_bit(v, bytes, image);
+    if (slot->invert && (slot == &m.arc || slot == &m.estop_chain_ok)) {
+      v.fail(std::string("'") + name + "' must be active-high (no invert): " +
+             (slot == &m.arc ? "a module powering up with its outputs at 0 must not enable the arc"
+                             : "a broken wire must read as an open E-stop chain"));
+    }
     for (const auto& [other, bit] : used) {
       if (bit == slot->bit) {
         v.fail(std::string(image) + " bit " + std::to_string(bit) + " is also '" + other + "''s: one signal per bit");
@@ -428,7 +433,8 @@ std::uint32_t cycles_for(double seconds, double period) {
 
 FwIoConfig read_io(const YamlValue& io, const std::vector<FwRobotConfig>& robots, double period) {
   io.allow_keys({"can", "node", "output_bytes", "input_bytes", "heartbeat_timeout_cycles", "input_timeout_cycles",
-                 "configure_node", "heartbeat_producer_ms", "tpdo_event_timer_ms", "outputs", "inputs"});
+                 "configure_node", "heartbeat_producer_ms", "tpdo_event_timer_ms", "rpdo_deadline_ms", "outputs",
+                 "inputs"});
   FwIoConfig c;
   const YamlValue can = io.at("can");
   if (can.is_map() && can.has("kind") && can.at("kind").text() != "socketcan") {
@@ -473,6 +479,17 @@ FwIoConfig read_io(const YamlValue& io, const std::vector<FwRobotConfig>& robots
     (et ? *et : in ? *in : io).fail("the module's TPDO1 event timer (" + std::to_string(m.tpdo_event_timer_ms) +
                                     " ms) must be shorter than the input timeout (" +
                                     std::to_string(m.input_timeout_cycles) + " cycles, " + ms(in_s) + ")");
+  }
+
+  // The module's deadline for our RPDO1: five cycles by default; at least two, or a normal
+  // cycle's jitter would trip it.
+  m.rpdo_deadline_ms = static_cast<std::uint16_t>(std::clamp(std::ceil(5000.0 * period - 1e-9), 1.0, 65535.0));
+  if (const auto rd = io.find("rpdo_deadline_ms")) {
+    m.rpdo_deadline_ms = static_cast<std::uint16_t>(rd->integer_in(1, 65535));
+    if (m.rpdo_deadline_ms * 1e-3 < 2.0 * period) {
+      rd->fail("the module's RPDO1 deadline (" + std::to_string(m.rpdo_deadline_ms) +
+               " ms) must be at least two controller cycles (" + ms(2.0 * period) + ")");
+    }
   }
 
   const YamlValue outputs = io.at("outputs");

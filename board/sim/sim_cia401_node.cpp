@@ -9,6 +9,8 @@ constexpr std::uint16_t kObjHeartbeat = 0x1017;
 constexpr std::uint16_t kObjTpdo1 = 0x1800;
 constexpr std::uint16_t kObjErrorMode = 0x6206;
 constexpr std::uint16_t kObjErrorValue = 0x6207;
+constexpr std::uint16_t kObjRpdo1 = 0x1400;
+constexpr std::uint16_t kObjErrorBehaviour = 0x1029;
 constexpr std::uint16_t kEmcyPdoLength = 0x8210;
 constexpr std::uint32_t kAbortBadCommand = 0x05040001;
 constexpr double kEps = 1e-9;  // step times are sums of a period: compare with slack
@@ -45,6 +47,7 @@ void SimCia401Node::power_on(double now) noexcept {
   in_error_ = false;
   heartbeat_ms_ = config_.heartbeat_ms;
   event_timer_ms_ = config_.event_timer_ms;
+  rpdo_deadline_ms_ = 0;
   error_mode_.fill(0xFF);
   error_value_.fill(0x00);
   send(cia402::make_heartbeat(config_.node, NmtState::kBootUp));
@@ -89,6 +92,11 @@ void SimCia401Node::on_sdo(const CanFrame& f) noexcept {
   } else if (index == kObjTpdo1 && sub == 5 && two) {
     event_timer_ms_ = v16;
     ok = true;
+  } else if (index == kObjRpdo1 && sub == 5 && two) {
+    rpdo_deadline_ms_ = v16;
+    ok = true;
+  } else if (index == kObjErrorBehaviour && sub == 1 && one) {
+    ok = f.data[4] <= 2;
   } else if ((index == kObjErrorMode || index == kObjErrorValue) && sub >= 1 && sub <= config_.output_bytes && one) {
     (index == kObjErrorMode ? error_mode_ : error_value_)[sub - 1u] = f.data[4];
     ok = true;
@@ -153,7 +161,9 @@ void SimCia401Node::step(double now) noexcept {
     const bool changed = !tpdo_sent_ || inputs_ != last_sent_inputs_;
     const bool timer = event_timer_ms_ > 0 && now + kEps >= last_tpdo_ + event_timer_ms_ * 1e-3;
     if (!tpdo_stopped_ && (changed || timer)) send_tpdo(now);
-    if (config_.rpdo_timeout > 0 && !in_error_ && now - last_rpdo_ > config_.rpdo_timeout + kEps) comm_error();
+    // The deadline written by SDO (0x1400:05) or, before that, the power-on value.
+    const double deadline = rpdo_deadline_ms_ > 0 ? rpdo_deadline_ms_ * 1e-3 : config_.rpdo_timeout;
+    if (deadline > 0 && !in_error_ && now - last_rpdo_ > deadline + kEps) comm_error();
   }
 }
 

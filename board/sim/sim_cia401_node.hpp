@@ -5,6 +5,7 @@
 //    pre-operational -> operational on "start remote node", stopped, pre-operational;
 //  - a heartbeat producer at 0x1017 (ms, written by SDO; 0 = off, the usual default);
 //  - an SDO server for expedited downloads of 0x1017, 0x1800:05 (TPDO1 event timer, ms),
+//    0x1400:05 (RPDO1 deadline, ms: the communication-error reaction below), 0x1029:01,
 //    0x6206:1..8 (error mode per output byte) and 0x6207:1..8 (error value); anything else
 //    is aborted (no object), as is any object a test refuses;
 //  - RPDO1 (operational): the output bytes (0x6200), exactly output_bytes long (others are
@@ -66,6 +67,7 @@ class SimCia401Node {
   std::uint64_t inputs() const noexcept { return inputs_; }
   std::uint16_t heartbeat_ms() const noexcept { return heartbeat_ms_; }
   std::uint16_t event_timer_ms() const noexcept { return event_timer_ms_; }
+  std::uint16_t rpdo_deadline_ms() const noexcept { return rpdo_deadline_ms_; }
   std::uint8_t error_mode(int byte) const noexcept { return error_mode_[static_cast<std::size_t>(byte)]; }
   std::uint8_t error_value(int byte) const noexcept { return error_value_[static_cast<std::size_t>(byte)]; }
   bool in_error() const noexcept { return in_error_; }
@@ -95,6 +97,7 @@ class SimCia401Node {
   std::array<std::uint8_t, 8> error_value_{};
   std::array<std::uint16_t, kMaxRefused> refused_{};
   std::size_t refused_count_ = 0;
+  std::uint16_t rpdo_deadline_ms_ = 0;  // 0x1400:05 as written (0: the power-on rpdo_timeout)
   bool in_error_ = false;
   bool silent_ = false;
   bool heartbeat_stopped_ = false;

@@ -20,7 +20,7 @@ constexpr std::uint32_t kHeartbeatTimeout = 12;
 constexpr std::uint32_t kInputTimeout = 10;
 
 // Outputs: gripper robot0 bit 0, gripper robot1 bit 1 (inverted), clamp bit 2, arc bit 11
-// (inverted, second byte). Inputs: part present bit 0, chain bit 1, collisions of robots 0..2
+// (second byte; the arc must be active-high). Inputs: part present bit 0, chain bit 1, collisions of robots 0..2
 // on bits 4, 5 (inverted), 14.
 Cia401IoConfig module_config() {
   Cia401IoConfig c;
@@ -30,7 +30,8 @@ Cia401IoConfig module_config() {
   c.gripper[0] = {0, false};
   c.gripper[1] = {1, true};
   c.clamp = {2, false};
-  c.arc = {11, true};
+  c.arc = {11, false};
+  c.rpdo_deadline_ms = 20;  // the module's watchdog: 5 cycles without RPDO1
   c.part_present = {0, false};
   c.estop_chain_ok = {1, false};
   c.collision[0] = {4, false};
@@ -54,7 +55,7 @@ class IoModule : public ::testing::Test {
     s.node = kNode;
     s.output_bytes = 2;
     s.input_bytes = 2;
-    s.rpdo_timeout = 0.02;  // the module's own watchdog: 5 cycles without RPDO1
+    s.rpdo_timeout = 0.0;  // off at power-on: the bring-up sets it (0x1400:05)
     return s;
   }
 
@@ -112,12 +113,14 @@ TEST_F(IoModule, BringUpConfiguresTheNodeThenStartsIt) {
   // (grippers) and 2 (clamp) hold -> 1111 1000; byte 1: everything to its error value.
   EXPECT_EQ(node_.error_mode(0), 0xF8);
   EXPECT_EQ(node_.error_mode(1), 0xFF);
-  // Error values: the arc (bit 11 = byte 1 bit 3) inverted, so "off" is wire level 1.
+  // Error values: everything 0 (the arc is active-high: off = 0).
   EXPECT_EQ(node_.error_value(0), 0x00);
-  EXPECT_EQ(node_.error_value(1), 0x08);
-  EXPECT_EQ(io_.sdo_writes(), 6u);  // 0x1017, 0x1800:05, 0x6206:1..2, 0x6207:1..2, no repeats
-  // Idle outputs are the logical "off" levels: inverted gripper 1 and arc at wire level 1.
-  EXPECT_EQ(node_.outputs(), (1u << 1) | (1u << 11));
+  EXPECT_EQ(node_.error_value(1), 0x00);
+  EXPECT_EQ(node_.rpdo_deadline_ms(), 20);  // the module watches for a lost master
+  // 0x1017, 0x1800:05, 0x1400:05, 0x1029:01, 0x6206:1..2, 0x6207:1..2, no repeats
+  EXPECT_EQ(io_.sdo_writes(), 8u);
+  // Idle outputs are the logical "off" levels: inverted gripper 1 at wire level 1.
+  EXPECT_EQ(node_.outputs(), 1u << 1);
 }
 
 TEST_F(IoModule, OutputsReachTheNodeOneCycleLaterWithInvert) {
@@ -130,17 +133,17 @@ TEST_F(IoModule, OutputsReachTheNodeOneCycleLaterWithInvert) {
   io_.set_gripper(7, true);   // no such output: ignored
   io_.set_gripper(-1, true);  // nor this
   node_.step(t_);             // nothing on the wire yet: sent at the next cycle
-  EXPECT_EQ(node_.outputs(), (1u << 1) | (1u << 11));
+  EXPECT_EQ(node_.outputs(), 1u << 1);
   cycle();
   EXPECT_TRUE(node_.output(0));
   EXPECT_FALSE(node_.output(1));  // inverted: closed = 0
   EXPECT_TRUE(node_.output(2));
-  EXPECT_FALSE(node_.output(11));  // inverted: on = 0
-  EXPECT_EQ(node_.outputs(), 1u << 0 | 1u << 2);
+  EXPECT_TRUE(node_.output(11));
+  EXPECT_EQ(node_.outputs(), 1u << 0 | 1u << 2 | 1u << 11);
   io_.set_gripper(1, false);
   io_.set_arc(false);
   cycle();
-  EXPECT_EQ(node_.outputs(), (1u << 0) | (1u << 1) | (1u << 2) | (1u << 11));
+  EXPECT_EQ(node_.outputs(), (1u << 0) | (1u << 1) | (1u << 2));
   EXPECT_EQ(io_.output_image(), node_.outputs());
 }
 
@@ -310,6 +313,40 @@ TEST_F(IoModule, LateModuleIsWaitedForNotFaulted) {
   EXPECT_EQ(node_.heartbeat_ms(), 8);
 }
 
+TEST_F(IoModule, RunningModuleIsNotTrustedBeforeItsBringUp) {
+  // The controller restarts, the module keeps running (operational, heartbeats, inputs): until
+  // our bring-up has written its error reaction again, the E-stop stays active.
+  io_.start();
+  ASSERT_TRUE(up_within(100));
+  ASSERT_EQ(io_.configure(module_config(), bus_.master()), Cia401Status::kOk);
+  io_.start();
+  bool seen_configuring = false;
+  for (int k = 0; k < 100 && io_.phase() != Cia401Phase::kOperational; ++k) {
+    cycle();
+    if (io_.phase() != Cia401Phase::kOperational) {
+      seen_configuring = seen_configuring || io_.phase() == Cia401Phase::kConfiguring;
+      EXPECT_TRUE(io_.estop_input()) << "cycle " << k << " " << to_string(io_.phase());
+    }
+  }
+  EXPECT_TRUE(seen_configuring);
+  ASSERT_EQ(io_.phase(), Cia401Phase::kOperational);
+  cycles(2);
+  EXPECT_FALSE(io_.estop_input()) << to_string(io_.trip());
+}
+
+TEST_F(IoModule, TripTakesTheArcOffOnTheWireAtOnce) {
+  io_.start();
+  ASSERT_TRUE(up_within(100));
+  io_.set_arc(true);
+  cycle();
+  ASSERT_TRUE(node_.output(11));
+  node_.set_input(1, false);  // the chain opens; the controller has not reacted yet
+  cycle();                    // the input arrives
+  cycle();                    // tripped: the RPDO of this cycle already has the arc off
+  EXPECT_TRUE(io_.estop_input());
+  EXPECT_FALSE(node_.output(11));
+}
+
 TEST_F(IoModule, LostMasterGrippersHoldArcGoesOff) {
   io_.start();
   ASSERT_TRUE(up_within(100));
@@ -319,7 +356,7 @@ TEST_F(IoModule, LostMasterGrippersHoldArcGoesOff) {
   io_.set_arc(true);
   cycles(2);
   const std::uint64_t welding = node_.outputs();
-  ASSERT_FALSE(node_.output(11));  // arc on (inverted)
+  ASSERT_TRUE(node_.output(11));  // arc on
   // The controller stops (crash, cable): the module's watchdog fires after 5 cycles.
   for (int k = 0; k < 10; ++k) {
     node_.step(t_);
@@ -327,7 +364,7 @@ TEST_F(IoModule, LostMasterGrippersHoldArcGoesOff) {
   }
   ASSERT_TRUE(node_.in_error());
   EXPECT_EQ(node_.outputs() & 0x7u, welding & 0x7u);  // both grippers and the clamp hold
-  EXPECT_TRUE(node_.output(11));                      // arc off (inverted: wire 1)
+  EXPECT_FALSE(node_.output(11));                     // arc off
 }
 
 TEST_F(IoModule, CyclesAllocateNothing_alloc) {
@@ -378,6 +415,15 @@ TEST(Cia401Config, InvalidConfigurationsAreRefused) {
   EXPECT_TRUE(refused(c));
   c = module_config();
   c.arc = {};
+  EXPECT_TRUE(refused(c));
+  c = module_config();
+  c.arc.invert = true;  // a module powering up at 0 would light the arc
+  EXPECT_TRUE(refused(c));
+  c = module_config();
+  c.estop_chain_ok.invert = true;  // a broken wire would read as a closed chain
+  EXPECT_TRUE(refused(c));
+  c = module_config();
+  c.rpdo_deadline_ms = 0;
   EXPECT_TRUE(refused(c));
   c = module_config();
   c.part_present = {};

@@ -317,7 +317,7 @@ const std::string kIo =
     "  outputs:\n"                                   // 20
     "    gripper.a: 0\n"                             // 21
     "    clamp: 2\n"                                 // 22
-    "    arc: {bit: 11, invert: true}\n"             // 23
+    "    arc: {bit: 11}\n"                           // 23
     "  inputs:\n"                                    // 24
     "    part_present: 0\n"                          // 25
     "    estop_chain_ok: 1\n"                        // 26
@@ -338,7 +338,7 @@ TEST(FwConfig, IoSectionReads) {
   EXPECT_FALSE(m.gripper[1].wired());  // b has no gripper
   EXPECT_EQ(m.clamp.bit, 2);
   EXPECT_EQ(m.arc.bit, 11);
-  EXPECT_TRUE(m.arc.invert);
+  EXPECT_FALSE(m.arc.invert);
   EXPECT_EQ(m.part_present.bit, 0);
   EXPECT_EQ(m.estop_chain_ok.bit, 1);
   EXPECT_FALSE(m.collision[0].wired());
@@ -351,6 +351,7 @@ TEST(FwConfig, IoSectionReads) {
   EXPECT_EQ(m.heartbeat_producer_ms, 50);
   EXPECT_EQ(m.tpdo_event_timer_ms, 50);
   EXPECT_TRUE(m.configure_node);
+  EXPECT_EQ(m.rpdo_deadline_ms, 10);  // five cycles
   // What the driver accepts.
   InprocCanBus bus;
   Cia401Io io;
@@ -391,15 +392,22 @@ TEST(FwConfig, IoErrorsNameFileLineAndKey) {
                "unknown robot 'robot9' (this config's robots: a, b)");
   expect_error(replaced(base, "collision.b:", "collision.c:"), 27, "controller.io.inputs.collision.c",
                "unknown robot 'c'");
-  expect_error(replaced(base, "    arc: {bit: 11, invert: true}\n", ""), 20, "controller.io.outputs",
+  expect_error(replaced(base, "    arc: {bit: 11}\n", ""), 20, "controller.io.outputs",
                "'arc' is required");
   expect_error(replaced(base, "    part_present: 0\n", ""), 24, "controller.io.inputs", "'part_present'");
   expect_error(replaced(base, "    estop_chain_ok: 1\n", ""), 24, "controller.io.inputs", "'estop_chain_ok'");
-  expect_error(replaced(base, "arc: {bit: 11,", "arc: {bit: 16,"), 23, "controller.io.outputs.arc.bit",
+  expect_error(replaced(base, "arc: {bit: 11}", "arc: {bit: 16}"), 23, "controller.io.outputs.arc.bit",
                "beyond the 16 output bits of 2 bytes");
-  expect_error(replaced(base, "arc: {bit: 11,", "arc: {bit: 64,"), 23, "controller.io.outputs.arc.bit", "[0, 63]");
-  expect_error(replaced(base, "arc: {bit: 11, invert: true}", "arc: {bit: 11, inverted: true}"), 23,
+  expect_error(replaced(base, "arc: {bit: 11}", "arc: {bit: 64}"), 23, "controller.io.outputs.arc.bit", "[0, 63]");
+  expect_error(replaced(base, "arc: {bit: 11}", "arc: {bit: 11, inverted: true}"), 23,
                "controller.io.outputs.arc.inverted", "unknown key");
+  // The arc and the chain must be active-high (power-up at 0, broken wire).
+  expect_error(replaced(base, "arc: {bit: 11}", "arc: {bit: 11, invert: true}"), 23, "controller.io.outputs.arc",
+               "must be active-high");
+  expect_error(replaced(base, "    estop_chain_ok: 1\n", "    estop_chain_ok: {bit: 1, invert: true}\n"), 26,
+               "controller.io.inputs.estop_chain_ok", "broken wire");
+  expect_error(replaced(base, "  node: 32\n", "  node: 32\n  rpdo_deadline_ms: 3\n"), 18,
+               "controller.io.rpdo_deadline_ms", "at least two controller cycles");
   expect_error(replaced(base, "    clamp: 2\n", "    lamp: 2\n"), 22, "controller.io.outputs.lamp",
                "unknown output 'lamp'");
   expect_error(replaced(base, "    clamp: 2\n", "    gripper.a: 3\n"), 22, "controller.io.outputs.gripper.a",
