@@ -32,6 +32,15 @@ std::vector<std::vector<Joints>> assemble(const std::vector<MoveRequest>& robots
   return q;
 }
 
+// A path run backwards: what moves first moves last.
+std::string reversed_name(const std::string& name) {
+  if (name == "J1 first") return "J1 last";
+  if (name == "J1 last") return "J1 first";
+  if (name == "wrist first") return "arm first";
+  if (name == "arm first") return "wrist first";
+  return name;
+}
+
 }  // namespace
 
 std::vector<Joints> joint_move(const RobotModel& m, const Joints& a, const Joints& b, double dt) {
@@ -174,7 +183,10 @@ MoveResult move_search(const CellChecker* checker, const std::vector<MoveRequest
       result.q = std::move(q);
       result.collision = hit;
       result.path_names.clear();
-      for (std::size_t r = 0; r < robots.size(); ++r) result.path_names.push_back(paths[r][choice[r]].name);
+      for (std::size_t r = 0; r < robots.size(); ++r) {
+        result.path_names.push_back(robots[r].reverse ? reversed_name(paths[r][choice[r]].name)
+                                                      : paths[r][choice[r]].name);
+      }
       if (!hit) {
         result.collision.reset();
         return result;

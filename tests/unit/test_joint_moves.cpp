@@ -102,6 +102,17 @@ TEST(JointMoves, SearchGoesAroundABoxTheStraightMoveHits) {
   EXPECT_FALSE(back.collision.has_value());
   EXPECT_EQ(back.q[0].front(), b);
   EXPECT_EQ(back.q[0].back(), a);
+  // Named as it runs: the forward path backwards ("J1 first" comes back as "J1 last").
+  const auto flip = [](const std::string& n) {
+    return n == "J1 first" ? "J1 last" : n == "J1 last" ? "J1 first" : n == "wrist first" ? "arm first"
+                                       : n == "arm first" ? "wrist first" : n;
+  };
+  EXPECT_EQ(back.path_names.at(0), flip(r.path_names[0]));
+  // And the samples are the forward ones in reverse order.
+  ASSERT_EQ(back.q[0].size(), r.q[0].size());
+  for (std::size_t k = 0; k < r.q[0].size(); ++k) {
+    EXPECT_LT((back.q[0][k] - r.q[0][r.q[0].size() - 1 - k]).cwiseAbs().maxCoeff(), 1e-12) << k;
+  }
 
   // A goal inside the box: nothing can be clear, and the search says so at once.
   Joints inside = mid;
