@@ -104,17 +104,26 @@ std::string MotionCollision::describe() const {
 
 std::optional<MotionCollision> first_collision(const CellChecker& checker, const std::vector<std::vector<Joints>>& q,
                                                const Pose& object) {
+  return first_collision(checker, q, std::vector<Pose>{object});
+}
+
+std::optional<MotionCollision> first_collision(const CellChecker& checker, const std::vector<std::vector<Joints>>& q,
+                                               const std::vector<Pose>& object) {
   if (q.size() != checker.robots().size()) throw std::runtime_error("motion check: robot count differs from the cell's");
   const std::size_t n = q.empty() ? 0 : q.front().size();
   for (const auto& s : q) {
     if (s.size() != n) throw std::runtime_error("motion check: the robots' sample counts differ");
+  }
+  if (object.size() != 1 && object.size() != n) {
+    throw std::runtime_error("motion check: " + std::to_string(object.size()) + " object poses for " +
+                             std::to_string(n) + " samples");
   }
   constexpr ClassBounds kCollisionsOnly{0.0, 0.0, 0.0, 0.0};
   CheckMemory memory;
   std::vector<Joints> at(q.size());
   for (std::size_t k = 0; k < n; ++k) {
     for (std::size_t r = 0; r < q.size(); ++r) at[r] = q[r][k];
-    const SampleClearance c = checker.check(at, object, kCollisionsOnly, memory);
+    const SampleClearance c = checker.check(at, object.size() == 1 ? object.front() : object[k], kCollisionsOnly, memory);
     if (c.collision()) {
       const PairClass pc = c.colliding_class();
       return MotionCollision{k, pc, c.closest[static_cast<std::size_t>(pc)]};

@@ -47,9 +47,13 @@ struct MotionCollision {
   std::string describe() const;
 };
 
-/// q[robot][sample] (all robots the same length); the workpiece at `object` throughout.
+/// q[robot][sample] (all robots the same length); the workpiece at `object` throughout, or at
+/// object[k] at sample k (one pose per sample). Only collisions are measured (bounds 0), with a
+/// CheckMemory across the samples.
 std::optional<MotionCollision> first_collision(const CellChecker& checker, const std::vector<std::vector<Joints>>& q,
                                                const Pose& object);
+std::optional<MotionCollision> first_collision(const CellChecker& checker, const std::vector<std::vector<Joints>>& q,
+                                               const std::vector<Pose>& object);
 
 struct MoveRequest {
   const RobotModel* model = nullptr;

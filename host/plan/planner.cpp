@@ -145,22 +145,16 @@ void install_collision_check(const CellModel& cell, const PlanOptions& opt, Plac
   std::map<std::string, long>* pairs = &rep.collision_pairs;
   objective.set_collision_check([checker, rejected, example, pairs](const std::vector<std::vector<Joints>>& q,
                                                             const std::vector<Pose>& object, PlacementScore& why) {
-    constexpr ClassBounds kCollisionsOnly{0.0, 0.0, 0.0, 0.0};
-    std::vector<Joints> at(q.size());
-    for (std::size_t k = 0; k < object.size(); ++k) {
-      for (std::size_t r = 0; r < q.size(); ++r) at[r] = q[r][k];
-      const SampleClearance c = checker->check(at, object[k], kCollisionsOnly);
-      if (!c.collision()) continue;
-      const Clearance& cl = c.closest[static_cast<std::size_t>(c.colliding_class())];
-      why.robot = cl.first.substr(0, cl.first.find('/'));
-      why.sample = static_cast<int>(k);
-      why.reason = std::string(to_string(c.colliding_class())) + " collision " + cl.first + " - " + cl.second +
-                   " (closer than the margin plus the search clearance)";
-      ++(*pairs)[std::string(to_string(c.colliding_class())) + " " + cl.first + " - " + cl.second];
-      if ((*rejected)++ == 0) *example = why.reason + " at evaluation sample " + std::to_string(k);
-      return false;
-    }
-    return true;
+    const std::optional<MotionCollision> hit = first_collision(*checker, q, object);
+    if (!hit) return true;
+    const Clearance& cl = hit->clearance;
+    why.robot = cl.first.substr(0, cl.first.find('/'));
+    why.sample = static_cast<int>(hit->sample);
+    why.reason = std::string(to_string(hit->pair_class)) + " collision " + cl.first + " - " + cl.second +
+                 " (closer than the margin plus the search clearance)";
+    ++(*pairs)[std::string(to_string(hit->pair_class)) + " " + cl.first + " - " + cl.second];
+    if ((*rejected)++ == 0) *example = why.reason + " at evaluation sample " + std::to_string(hit->sample);
+    return false;
   });
 }
 

@@ -14,9 +14,10 @@ struct ShellRun {
   std::string out;
 };
 
-inline ShellRun sh(const std::string& cmd) {
+/// with_stderr false: stderr is dropped (for output that must parse, e.g. JSON).
+inline ShellRun sh(const std::string& cmd, bool with_stderr = true) {
   ShellRun r;
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
+  FILE* p = popen((cmd + (with_stderr ? " 2>&1" : " 2>/dev/null")).c_str(), "r");
   if (p == nullptr) return r;
   std::array<char, 4096> buf{};
   while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.out += buf.data();

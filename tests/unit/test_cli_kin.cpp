@@ -2,6 +2,7 @@
 #include "common/data_paths.hpp"
 #include "common/opw_kinematics.hpp"
 #include "common/robot_file.hpp"
+#include "shell_run.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -14,21 +15,10 @@
 namespace coweld {
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr
-};
+using CliRun = test::ShellRun;  // stdout and stderr
 
 CliRun run(const std::string& args) {
-  const std::string cmd = std::string(COWELD_BIN_DIR) + "/coweld " + args + " 2>&1";
-  CliRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.out += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return test::sh(std::string(COWELD_BIN_DIR) + "/coweld " + args);
 }
 
 std::string csv(const double* v, int n) {

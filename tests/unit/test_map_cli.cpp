@@ -4,6 +4,7 @@
 #include "common/data_paths.hpp"
 #include "host/map/cell_map.hpp"
 #include "host/map/point_cloud.hpp"
+#include "shell_run.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -21,21 +22,10 @@
 namespace coweld {
 namespace {
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr
-};
+using CliRun = test::ShellRun;
 
 CliRun run(const std::string& args, bool with_stderr = true) {
-  const std::string cmd = std::string(COWELD_BIN_DIR) + "/coweld " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
-  CliRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (p == nullptr) return r;
-  std::array<char, 4096> buf{};
-  while (std::fgets(buf.data(), static_cast<int>(buf.size()), p) != nullptr) r.out += buf.data();
-  const int status = pclose(p);
-  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
+  return test::sh(std::string(COWELD_BIN_DIR) + "/coweld " + args, with_stderr);
 }
 
 std::filesystem::path temp(const std::string& name) {
