@@ -129,7 +129,7 @@ class CellPlant {
     double cmd_time = 0.0;  // when cmd_next was given
     bool attached = false;
     Pose rest = Pose::Identity();  // T_grip_tcp at attachment
-    Pose tcp = Pose::Identity();   // real TCP, world (updated each substep)
+    Pose tcp = Pose::Identity();   // real TCP, world (updated each substep while attached)
     Vec3 tcp_v = Vec3::Zero();
     Vec3 tcp_w = Vec3::Zero();
     Vec6 wrench = Vec6::Zero();    // on the object, world, at the grip point
@@ -139,6 +139,7 @@ class CellPlant {
 
   void substep(double h) noexcept;
   void step_servo(Robot& r, double h) noexcept;
+  Pose real_tcp(const Robot& r) const noexcept;
   void compute_grasp_wrenches() noexcept;
   void sample_sensors() noexcept;
 
