@@ -3,6 +3,7 @@
 #include "common/cell_file.hpp"
 #include "common/data_paths.hpp"
 #include "host/plan/planner.hpp"
+#include "host/sim/error_breakdown.hpp"
 #include "host/sim/sim_runner.hpp"
 
 #include <gtest/gtest.h>
@@ -71,6 +72,44 @@ TEST_F(PaperScenario, DeterministicForASeed) {
   EXPECT_NE(a.internal_rms, c.internal_rms);  // the noise is seeded
 }
 
+// What limits the weld window (SPEC 6, "report each case honestly"). Over the weld the paper
+// scenario's deviations move slowly (constant impedance's lag B_I v is ~0.02-0.03 N), below
+// the floor every force law shares: sensor noise through the same loop bandwidth (~0.05 N),
+// and robot2's 0.2 deg base rotation, which turns its 15 N reading into a wrong world frame.
+// With the plant's unknowns taken away the law's own error shows, and adaptive must win it.
+TEST_F(PaperScenario, BreakdownShowsTheLawWinningWhereThePlantLetsIt) {
+  const std::vector<PlantUnknown> removed{PlantUnknown::sensor_bias, PlantUnknown::base_offset,
+                                          PlantUnknown::disturbance, PlantUnknown::quantisation};
+  const std::vector<BreakdownRow> rows = error_breakdown(*cell_, *job_, SimOptions{}, removed, 2);
+  ASSERT_EQ(rows.size(), 4u);  // baseline, + noise, + base-rotation, all
+  EXPECT_EQ(rows[0].removed, removed);
+  EXPECT_EQ(rows[1].removed.back(), PlantUnknown::sensor_noise);
+  EXPECT_EQ(rows[2].removed.back(), PlantUnknown::base_rotation);
+  EXPECT_FALSE(rows[0].ideal);
+  EXPECT_TRUE(rows[3].ideal);
+  EXPECT_EQ(rows[3].removed.size(), 6u);
+  for (const auto& r : rows) {
+    std::printf("without %-70s constant %.4f adaptive %.4f N (ramp %.3f / %.3f N)\n", describe(r.removed).c_str(),
+                r.constant.internal_rms[0], r.adaptive.internal_rms[0], r.constant.internal_ramp_rms[0],
+                r.adaptive.internal_ramp_rms[0]);
+    EXPECT_EQ(r.constant.controller, Controller::constant);
+    EXPECT_EQ(r.adaptive.controller, Controller::adaptive);
+  }
+  // The rows are plain runs on the reduced cell (deterministic, whatever the threads).
+  SimOptions o;
+  o.controller = Controller::adaptive;
+  const SimMetrics direct = run_sim(without_unknowns(*cell_, removed), *job_, o).metrics;
+  EXPECT_EQ(direct.internal_rms, rows[0].adaptive.internal_rms);
+  for (std::size_t a = 0; a < 2; ++a) {
+    // Noise is a floor for both laws: without it both improve.
+    EXPECT_LT(rows[1].constant.internal_rms[a], rows[0].constant.internal_rms[a]);
+    EXPECT_LT(rows[1].adaptive.internal_rms[a], rows[0].adaptive.internal_rms[a]);
+    // The ideal plant: the lag is all there is, and the adaptive term integrates it away.
+    EXPECT_GT(rows[3].constant.internal_rms[a], 1.5 * rows[3].adaptive.internal_rms[a]);
+    EXPECT_GT(rows[3].constant.internal_ramp_rms[a], 1.5 * rows[3].adaptive.internal_ramp_rms[a]);
+  }
+}
+
 }  // namespace
 }  // namespace coweld::sim
 
@@ -80,7 +119,8 @@ namespace {
 // The second reference case (SPEC section 6): the desired internal force varies while welding
 // (15 N +- 5 N at 0.2 Hz). Constant impedance lags it by about B_I r / k; the adaptive term
 // integrates that error away, so adaptive must come out ahead here (measured: 0.073 N vs
-// 0.093 N RMS with the cell's seed; the static case is noise-limited and shows no ordering).
+// 0.093 N RMS with the cell's seed; the static case is limited by the plant: see
+// BreakdownShowsTheLawWinningWhereThePlantLetsIt).
 TEST(PaperWaveScenario, AdaptiveTracksAVaryingInternalForceBetterThanConstant) {
   const CellModel cell = load_cell_file(resolve_cell_file("paper-wave"));
   plan::PlanReport rep;
