@@ -2,6 +2,7 @@
 // and registers itself here. Errors: a message on stderr, exit 2 for bad arguments or input,
 // 1 for a failure of the work itself (an infeasible plan, a failed check).
 #include "host/cli/busload_commands.hpp"
+#include "host/cli/calibrate_commands.hpp"
 #include "host/cli/cli_util.hpp"
 #include "host/cli/kin_commands.hpp"
 #include "host/cli/link_commands.hpp"
@@ -18,6 +19,7 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", "coweld 0.1.0");
   app.require_subcommand(1);
   coweld::cli::add_busload_commands(app);
+  coweld::cli::add_calibrate_commands(app);
   coweld::cli::add_kin_commands(app);
   coweld::cli::add_link_commands(app);
   coweld::cli::add_map_commands(app);

@@ -95,6 +95,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   lcm::LCM host(res.lcm_url);
   if (!host.good()) throw std::runtime_error("demo: LCM " + res.lcm_url + " is not usable");
   std::filesystem::create_directories(o.out);
+  write_job_file(o.out / "job.job", job);  // the job that ran, for `coweld report`/`calibrate`
   res.log = o.out / "run.lcmlog";
   link::LogRecorder recorder(host, res.log);
   StatusWatch watch;

@@ -256,6 +256,10 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
     row.com_true = plant.object_com_world();
     row.com_corrected = out.t_wo_corrected * job.object.com;
     row.disturbance = plant.disturbance_now();
+    if (opt.keep_series) {
+      row.q_measured.assign(meas.q.begin(), meas.q.begin() + static_cast<std::ptrdiff_t>(nr));
+      row.wrench_measured.assign(meas.wrench_tcp.begin(), meas.wrench_tcp.begin() + static_cast<std::ptrdiff_t>(nr));
+    }
     if (sp.closed_chain && nt > 0) {
       GraspSet g;
       g.count = static_cast<int>(nt);

@@ -56,6 +56,10 @@ struct SimSample {
   Vec3 torch_error = Vec3::Zero();     // torch tip - true seam point (world)
   double torch_angle_error = 0.0;      // rad
   Vec3 disturbance = Vec3::Zero();
+  // What the controller measured this cycle, per robot (as on the link's telemetry): joints
+  // (encoders) and the tared TCP-frame wrench.
+  std::vector<Joints> q_measured;
+  std::vector<Vec6> wrench_measured;
 };
 
 struct SimMetrics {

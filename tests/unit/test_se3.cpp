@@ -1,4 +1,5 @@
 // SE(3) helpers against closed forms and invariants.
+#include "common/rpy_angles.hpp"
 #include "common/se3.hpp"
 
 #include <gtest/gtest.h>
@@ -60,6 +61,31 @@ TEST(Se3, WrenchAdjointPreservesPower) {
   twist_a.head<3>() = t.linear() * twist_b.head<3>() + t.translation().cross(twist_a.tail<3>());
   const Vec6 wrench_a = wrench_adjoint(t) * wrench_b;
   EXPECT_NEAR(wrench_a.dot(twist_a), wrench_b.dot(twist_b), 1e-12);
+}
+
+}  // namespace
+}  // namespace coweld
+
+namespace coweld {
+namespace {
+
+TEST(Se3, RpyAnglesInvertRpy) {
+  for (double r = -3.0; r <= 3.0; r += 0.7) {
+    for (double p = -1.5; p <= 1.5; p += 0.3) {
+      for (double y = -3.0; y <= 3.0; y += 0.9) {
+        const Vec3 a = rpy_angles(rpy(r, p, y));
+        EXPECT_NEAR(a[0], r, 1e-12);
+        EXPECT_NEAR(a[1], p, 1e-12);
+        EXPECT_NEAR(a[2], y, 1e-12);
+      }
+    }
+  }
+  // At pitch +-90 deg the angles are not unique; the matrix must still come back.
+  for (const double p : {kPi / 2, -kPi / 2}) {
+    const Mat3 m = rpy(0.4, p, -0.3);
+    const Vec3 a = rpy_angles(m);
+    EXPECT_LT((rpy(a[0], a[1], a[2]) - m).norm(), 1e-9);
+  }
 }
 
 }  // namespace
