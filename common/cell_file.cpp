@@ -15,6 +15,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// A home pose closer than this to a joint limit is refused (see read_robot).
+constexpr double kHomeLimitMargin = 0.5 * kPi / 180.0;  // rad
+
+
 std::string axis_name(int i) { return std::string(1, "xyz"[i % 3]); }
 
 fs::path resolve_model(const YamlValue& model, const fs::path& cell_dir) {
@@ -75,12 +79,16 @@ CellRobot read_robot_entry(const YamlValue& r, const fs::path& cell_dir, const W
     const auto k = static_cast<std::size_t>(i);
     robot.home[i] = home[k];
     const auto& lim = robot.model.limits;
-    if (home[k] < lim.lower[i] || home[k] > lim.upper[i]) {
+    // Strictly inside by a margin: the controller's limit check (safety supervisor) trips on
+    // the first encoder count past a limit, and a robot parked on one is there at every start.
+    if (home[k] < lim.lower[i] + kHomeLimitMargin || home[k] > lim.upper[i] - kHomeLimitMargin) {
+      const bool outside = home[k] < lim.lower[i] || home[k] > lim.upper[i];
       home_value.items()[k].fail("joint " + std::to_string(i + 1) + " home " +
-                                 std::to_string(rad2deg(home[k])) + " deg is outside the " +
-                                 robot.model.name + " limits [" +
-                                 std::to_string(rad2deg(lim.lower[i])) + ", " +
-                                 std::to_string(rad2deg(lim.upper[i])) + "] deg");
+                                 std::to_string(rad2deg(home[k])) + " deg is " +
+                                 (outside ? "outside" : "within 0.5 deg of") + " the " + robot.model.name +
+                                 " limits [" + std::to_string(rad2deg(lim.lower[i])) + ", " +
+                                 std::to_string(rad2deg(lim.upper[i])) + "] deg" +
+                                 (outside ? "" : " (the controller would trip its joint limit at start)"));
     }
   }
   if (const auto t = r.find("tool")) robot.model.tool = read_pose(*t);

@@ -293,6 +293,14 @@ TEST_F(BadCellFile, OutOfRange) {
   EXPECT_EQ(e.line(), line);
   EXPECT_EQ(e.key(), "cell.robots[1].home_deg[4]");
   EXPECT_TRUE(has(e, "joint 5")) << e.what();
+  // On the limit is refused too: the controller would trip at the first count past it.
+  line = replace("home_deg:", "    home_deg: [0, -60, 0, 0, 90, 0]", 2);
+  e = load_error();
+  EXPECT_EQ(e.line(), line);
+  EXPECT_EQ(e.key(), "cell.robots[1].home_deg[1]");
+  EXPECT_TRUE(has(e, "within 0.5 deg of")) << e.what();
+  replace("home_deg:", "    home_deg: [0, -59.4, 0, 0, 90, 0]", 2);
+  EXPECT_NEAR(load().robots[1].home[1], deg2rad(-59.4), 1e-12);
   replace("home_deg:", "    home_deg: [0, 0, 0, 0, 90, 0]", 2);
   line = replace("density:", "  density: -5");
   e = load_error();
