@@ -223,6 +223,13 @@ int main(int argc, char** argv) {
     rt.stop();
     std::printf("coweld-fw: stopped in %s after %llu cycles\n", to_string(rt.controller().published_state()),
                 static_cast<unsigned long long>(rt.controller().published_cycles()));
+    // Why, when it faulted: the operator reading the console must not need a status client.
+    ControllerStatus last;
+    if (rt.controller().read_status(last) && last.fault.present()) {
+      std::array<char, 256> text{};
+      format_fault(last.fault, text.data(), text.size());
+      std::printf("coweld-fw: fault: %s\n", text.data());
+    }
   } catch (const std::exception& e) {
     std::cerr << "coweld-fw: " << e.what() << "\n";
     return 1;
