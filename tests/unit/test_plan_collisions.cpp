@@ -80,5 +80,27 @@ TEST(PlanCollisions, ObjectiveRejectsThePositionTheSearchFoundWithoutCollisions)
   EXPECT_TRUE(check_job(job, cell, map, 20).collision());
 }
 
+// The shipped collision-free layout (data/cells/paper-clear.yaml) must stay that: planned with
+// its collision terms at the GA's position, every sample of the whole job is clear, and the
+// position search refuses neither the approach nor the retreat.
+TEST(PlanCollisions, TheClearLayoutPlansWithItsChecks) {
+  const CellModel cell = load_cell_file(resolve_cell_file("paper-clear"));
+  const CellMap map = CellMap::from_cell(cell);
+  PlanOptions opt;
+  opt.collision_map = &map;
+  opt.position = Vec3(1.1486, -0.1000, 1.1265);  // `coweld plan paper-clear` (GA, seed 1)
+  PlanReport rep;
+  const Job job = plan_job(cell, opt, rep);
+  const JobCheckReport check = check_job(job, cell, map, 1);
+  EXPECT_FALSE(check.collision());
+  EXPECT_EQ(check.checked, job.samples.size());
+  // The torch works 6.8 mm from pipe b by design; everything else keeps the map's 2 cm.
+  for (const auto& m : check.minimum) {
+    if (m.found) {
+      EXPECT_GT(m.clearance.distance, 0.005) << m.clearance.first << " - " << m.clearance.second;
+    }
+  }
+}
+
 }  // namespace
 }  // namespace coweld::plan
