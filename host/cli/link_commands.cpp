@@ -391,6 +391,10 @@ void add_link_commands(CLI::App& app) {
   dm->add_option("--out", dmo->d.out, "Directory for the log, CSV and plots")->capture_default_str();
   dm->add_option("--lcm-url", dmo->d.lcm_url, "LCM URL of a real network (default: udpm in a private namespace)");
   dm->add_option("--speed", dmo->d.sim_speed, "Simulated / wall time (0 = as fast as possible)")->capture_default_str();
+  dm->add_option("--job", dmo->d.job_file, "Run this job (e.g. planned with its collision checks) instead of planning the paper cell");
+  dm->add_option("--config", dmo->d.controller_config,
+                 "Controller configuration of the simulated board (default: data/controllers/paper-sim.yaml); its "
+                 "sim.cell must be the job's cell");
   dm->add_flag("--json", dmo->json, "Print the metrics as JSON (coweld sim --json keys where they exist)");
   dm->callback([dmo] { run_demo(*dmo); });
 }

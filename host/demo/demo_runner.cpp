@@ -57,16 +57,21 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
 
   // 1. Plan.
   const auto t_plan = Clock::now();
-  progress << "demo: planning cell " << o.cell << " ..." << std::endl;
-  const CellModel cell = load_cell_file(resolve_cell_file(o.cell));
-  plan::PlanReport rep;
-  const Job job = plan::plan_job(cell, plan::PlanOptions{}, rep);
+  Job job;
+  if (o.job_file.empty()) {
+    progress << "demo: planning cell " << o.cell << " ..." << std::endl;
+    const CellModel cell = load_cell_file(resolve_cell_file(o.cell));
+    plan::PlanReport rep;
+    job = plan::plan_job(cell, plan::PlanOptions{}, rep);
+  } else {
+    job = read_job_file(o.job_file);
+  }
   const std::vector<std::uint8_t> bytes = encode_job(job);
   res.plan_seconds = since(t_plan);
   res.job_bytes = bytes.size();
   std::vector<std::string> names;
   for (const auto& r : job.robots) names.push_back(r.name);
-  progress << "demo: planned " << job.samples.size() << " samples (" << std::fixed << std::setprecision(1)
+  progress << "demo: " << (o.job_file.empty() ? "planned " : "read ") << job.samples.size() << " samples (" << std::fixed << std::setprecision(1)
            << job.samples.size() * job.header.period << " s of motion), job " << bytes.size() / 1024 << " KiB, in "
            << std::setprecision(2) << res.plan_seconds << " s" << std::endl;
 

@@ -23,6 +23,7 @@ namespace coweld::demo {
 struct DemoOptions {
   std::filesystem::path out = "coweld-demo";
   std::string cell = "paper";
+  std::string job_file;           // set: run this job (its cell by name) instead of planning `cell`
   std::string controller_config;  // default: data/controllers/paper-sim.yaml
   std::string lcm_url;            // empty: udpm in a private network namespace
   double sim_speed = 10.0;        // simulated / wall time; 0 = as fast as possible
