@@ -2,13 +2,11 @@
 // synthetic data built from the model C M_k = O_k G, refused when the object turns about one
 // axis only, and on the simulated paper cell it finds the base error the plant hides from the
 // controller (robot2: 2 mm and 0.2 deg) from nothing but what the controller measures.
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
 #include "firmware/object_pose_estimate.hpp"
 #include "host/calib/base_calibration.hpp"
 #include "host/calib/chain_record.hpp"
-#include "host/plan/planner.hpp"
 #include "host/sim/sim_runner.hpp"
+#include "paper_job.hpp"
 
 #include <gtest/gtest.h>
 
@@ -91,26 +89,18 @@ TEST(BaseCalibration, RefusesATurnAboutOneAxis) {
 class PaperRun : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    cell_ = std::make_unique<CellModel>(load_cell_file(resolve_cell_file("paper")));
-    plan::PlanReport rep;
-    plan::PlanOptions po;
-    po.position = Vec3(0.6822, -0.9996, 0.6480);  // the paper cell's GA result
-    job_ = std::make_unique<Job>(plan::plan_job(*cell_, po, rep));
+    cell_ = &test::paper_cell();
+    job_ = &test::paper_job();
     sim::SimOptions so;
     so.keep_series = true;
     run_ = std::make_unique<sim::SimResult>(sim::run_sim(*cell_, *job_, so));
   }
-  static void TearDownTestSuite() {
-    run_.reset();
-    job_.reset();
-    cell_.reset();
-  }
-  static std::unique_ptr<CellModel> cell_;
-  static std::unique_ptr<Job> job_;
+  static void TearDownTestSuite() { run_.reset(); }
+  // Loaded and planned at the first test's set-up, not at start-up (listing the tests is quick).
+  static inline const CellModel* cell_ = nullptr;
+  static inline const Job* job_ = nullptr;
   static std::unique_ptr<sim::SimResult> run_;
 };
-std::unique_ptr<CellModel> PaperRun::cell_;
-std::unique_ptr<Job> PaperRun::job_;
 std::unique_ptr<sim::SimResult> PaperRun::run_;
 
 TEST_F(PaperRun, FindsTheSimulatedCellsHiddenBaseError) {

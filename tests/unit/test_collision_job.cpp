@@ -1,5 +1,6 @@
 // The collision check of a whole job (host/map/job_check.hpp) on the paper cell's plan, and the
 // bounded (incremental) check against the exact per-sample one.
+#include "paper_job.hpp"
 #include "host/map/job_check.hpp"
 
 #include "common/cell_file.hpp"
@@ -20,22 +21,16 @@ namespace {
 class PaperJob : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    cell_ = std::make_unique<CellModel>(load_cell_file(resolve_cell_file("paper")));
-    plan::PlanReport rep;
-    job_ = std::make_unique<Job>(plan::plan_job(*cell_, plan::PlanOptions{}, rep));
+    cell_ = &test::paper_cell();
+    job_ = &test::paper_job();
     map_ = std::make_unique<CellMap>(CellMap::from_cell(*cell_));
   }
-  static void TearDownTestSuite() {
-    job_.reset();
-    cell_.reset();
-    map_.reset();
-  }
-  static std::unique_ptr<CellModel> cell_;
-  static std::unique_ptr<Job> job_;
+  static void TearDownTestSuite() { map_.reset(); }
+  // Loaded and planned at the first test's set-up, not at start-up (listing the tests is quick).
+  static inline const CellModel* cell_ = nullptr;
+  static inline const Job* job_ = nullptr;
   static std::unique_ptr<CellMap> map_;
 };
-std::unique_ptr<CellModel> PaperJob::cell_;
-std::unique_ptr<Job> PaperJob::job_;
 std::unique_ptr<CellMap> PaperJob::map_;
 
 TEST_F(PaperJob, EveryReportedCollisionIsReal) {

@@ -5,6 +5,7 @@
 #include "host/plan/planner.hpp"
 #include "host/sim/error_breakdown.hpp"
 #include "host/sim/sim_runner.hpp"
+#include "paper_job.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,13 +18,8 @@ namespace {
 class PaperScenario : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    cell_ = std::make_unique<CellModel>(load_cell_file(resolve_cell_file("paper")));
-    plan::PlanReport rep;
-    job_ = std::make_unique<Job>(plan::plan_job(*cell_, plan::PlanOptions{}, rep));
-  }
-  static void TearDownTestSuite() {
-    job_.reset();
-    cell_.reset();
+    cell_ = &test::paper_cell();
+    job_ = &test::paper_job();
   }
   static SimMetrics run(Controller c) {
     SimOptions o;
@@ -34,11 +30,10 @@ class PaperScenario : public ::testing::Test {
                 m.object_deviation_max * 1e3, m.torch_seam_error_max * 1e3, m.realtime_factor);
     return m;
   }
-  static std::unique_ptr<CellModel> cell_;
-  static std::unique_ptr<Job> job_;
+  // Loaded and planned at the first test's set-up, not at start-up (listing the tests is quick).
+  static inline const CellModel* cell_ = nullptr;
+  static inline const Job* job_ = nullptr;
 };
-std::unique_ptr<CellModel> PaperScenario::cell_;
-std::unique_ptr<Job> PaperScenario::job_;
 
 TEST_F(PaperScenario, ForceControlBeatsPositionControlByFar) {
   const SimMetrics none = run(Controller::none);
