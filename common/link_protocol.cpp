@@ -1,6 +1,8 @@
 #include "common/link_protocol.hpp"
 
+#include <coweld_lcm/job_begin_t.hpp>
 #include <coweld_lcm/job_chunk_t.hpp>
+#include <sodium.h>
 
 #include <cstring>
 #include <string>
@@ -41,7 +43,33 @@ T get_be(const std::uint8_t* p) noexcept {
 // job_chunk_t on the wire: fingerprint, upload_id, index, count, chunk_size, total_size,
 // offset, crc32, size, data. Checked against the generated encoder in test_lcm_link.
 constexpr std::size_t kChunkHeaderSize = 8 + 8 + 4 + 4 + 4 + 8 + 8 + 4 + 4;  // 52
+// job_begin_t: fingerprint, upload_id, total_size, chunk_size, count, sequence, signature[64],
+// digests_size, digests. Also checked against the generated encoder in test_lcm_link.
+constexpr std::size_t kBeginHeaderSize = 8 + 8 + 8 + 4 + 4 + 8 + kSignatureSize + 4;  // 108
 }  // namespace
+
+BeginMessage begin_message(std::uint64_t upload_id, std::uint64_t total_size,
+                           std::uint32_t chunk_size, std::uint32_t count, std::uint64_t sequence,
+                           const Digest& table) noexcept {
+  BeginMessage m{};
+  std::uint8_t* p = m.data();
+  p += put_tag(p, kBeginTag);
+  p += put_le(p, upload_id);
+  p += put_le(p, total_size);
+  p += put_le(p, chunk_size);
+  p += put_le(p, count);
+  p += put_le(p, sequence);
+  std::memcpy(p, table.data(), table.size());
+  return m;
+}
+
+ChunkDigest chunk_digest(std::span<const std::uint8_t> data) noexcept {
+  ChunkDigest d{};
+  crypto_generichash(d.data(), d.size(), data.data(), data.size(), nullptr, 0);
+  return d;
+}
+
+Digest table_digest(std::span<const std::uint8_t> table) noexcept { return job_digest(table); }
 
 CommitMessage commit_message(std::uint64_t upload_id, std::uint64_t total_size,
                              std::uint32_t crc32, std::uint64_t sequence,
@@ -71,7 +99,7 @@ CommandMessage command_message(std::uint8_t kind, std::uint64_t sequence,
 const char* to_string(DecodeStatus s) noexcept {
   switch (s) {
     case DecodeStatus::ok: return "ok";
-    case DecodeStatus::wrong_type: return "not a job_chunk_t";
+    case DecodeStatus::wrong_type: return "wrong message type";
     case DecodeStatus::truncated: return "truncated";
     case DecodeStatus::oversized: return "oversized";
   }
@@ -98,6 +126,29 @@ DecodeStatus decode_chunk(std::span<const std::uint8_t> raw, ChunkView& out) noe
   if (have < static_cast<std::size_t>(size)) return DecodeStatus::truncated;
   if (have > static_cast<std::size_t>(size)) return DecodeStatus::oversized;
   out.data = raw.subspan(kChunkHeaderSize, static_cast<std::size_t>(size));
+  return DecodeStatus::ok;
+}
+
+DecodeStatus decode_begin(std::span<const std::uint8_t> raw, BeginView& out) noexcept {
+  if (raw.size() < 8) return DecodeStatus::truncated;
+  const std::uint8_t* p = raw.data();
+  if (get_be<std::int64_t>(p) != coweld_lcm::job_begin_t::getHash())
+    return DecodeStatus::wrong_type;
+  if (raw.size() < kBeginHeaderSize) return DecodeStatus::truncated;
+  p += 8;
+  out.upload_id = get_be<std::uint64_t>(p);
+  out.total_size = get_be<std::uint64_t>(p + 8);
+  out.chunk_size = get_be<std::uint32_t>(p + 16);
+  out.count = get_be<std::uint32_t>(p + 20);
+  out.sequence = get_be<std::uint64_t>(p + 24);
+  std::memcpy(out.signature.data(), p + 32, out.signature.size());
+  const std::int32_t size = get_be<std::int32_t>(p + 32 + kSignatureSize);
+  if (size < 0 || static_cast<std::size_t>(size) > kMaxChunks * kChunkDigestSize)
+    return DecodeStatus::oversized;
+  const std::size_t have = raw.size() - kBeginHeaderSize;
+  if (have < static_cast<std::size_t>(size)) return DecodeStatus::truncated;
+  if (have > static_cast<std::size_t>(size)) return DecodeStatus::oversized;
+  out.digests = raw.subspan(kBeginHeaderSize, static_cast<std::size_t>(size));
   return DecodeStatus::ok;
 }
 

@@ -2,7 +2,9 @@
 // The controller's comms thread (DESIGN "The two programs": non-RT, between LCM and the RT
 // core through the lock-free queues).
 //
-//  - uploads: a JobReceiver assembles chunks straight into the job store's staging buffer;
+//  - uploads: after a signed begin (host key, a sequence number from the same ReplayGuard as
+//    commands, persisted in replay_file), a JobReceiver assembles the begun upload's chunks
+//    (each checked against its digest in the begin) straight into the job store's staging buffer;
 //    an accepted (signed, CRC-checked, whole-job validated) upload is admitted by the
 //    controller (cell, robots, period, program) and loaded with a load command; when the RT
 //    thread has taken or refused it, the receiver moves to the next staging buffer. A refused

@@ -37,7 +37,20 @@ const char* to_string(ChunkStatus s) noexcept {
     case ChunkStatus::completed: return "completed";
     case ChunkStatus::duplicate: return "duplicate";
     case ChunkStatus::refused: return "refused";
-    case ChunkStatus::busy: return "busy";
+    case ChunkStatus::foreign: return "foreign";
+  }
+  return "?";
+}
+
+const char* to_string(BeginStatus s) noexcept {
+  switch (s) {
+    case BeginStatus::started: return "started";
+    case BeginStatus::resumed: return "resumed";
+    case BeginStatus::repeated: return "repeated";
+    case BeginStatus::refused: return "refused";
+    case BeginStatus::forged: return "forged";
+    case BeginStatus::replayed: return "replayed";
+    case BeginStatus::busy: return "busy";
   }
   return "?";
 }
@@ -79,8 +92,8 @@ void JobReceiver::problem(const char* fmt, ...) noexcept {
   va_end(args);
 }
 
-// Everything a chunk says about itself and its upload must hold before it may start an upload
-// or be written: a bad chunk changes nothing but the counters.
+// Everything a chunk says about itself must hold before it may be written: a bad chunk changes
+// nothing but the counters.
 bool JobReceiver::check_chunk(const link::ChunkView& c) noexcept {
   const auto refuse = [this] {
     ++counters_.bad_chunks;
@@ -128,47 +141,140 @@ bool JobReceiver::check_chunk(const link::ChunkView& c) noexcept {
   return true;
 }
 
-void JobReceiver::start(const link::ChunkView& c) noexcept {
-  job_ = JobView{};
-  upload_id_ = c.upload_id;
-  total_size_ = c.total_size;
-  count_ = c.count;
-  chunk_size_ = c.chunk_size;
-  received_ = 0;
-  std::fill(bitmap_.begin(), bitmap_.begin() + (count_ + 63) / 64, 0);
-  verdict_sequence_ = 0;
-  verdict_[0] = '\0';
-  problem_[0] = '\0';
-  state_ = UploadState::receiving;
+// The header a (verified) begin announces must be one the receiver can hold.
+bool JobReceiver::check_begin(const link::BeginView& b) noexcept {
+  if (b.total_size == 0 || b.total_size > buffer_.size()) {
+    problem("begin: upload of %llu bytes does not fit the job buffer (%llu bytes)",
+            static_cast<ull>(b.total_size), static_cast<ull>(buffer_.size()));
+    return false;
+  }
+  if (b.chunk_size == 0 || b.chunk_size > options_.max_chunk_size) {
+    problem("begin: chunk size %u outside 1..%llu", b.chunk_size,
+            static_cast<ull>(options_.max_chunk_size));
+    return false;
+  }
+  const std::uint64_t count = (b.total_size + b.chunk_size - 1) / b.chunk_size;
+  if (count > link::kMaxChunks) {
+    problem("begin: %llu bytes in chunks of %u make %llu chunks, more than the %llu an upload "
+            "may have (use bigger chunks)",
+            static_cast<ull>(b.total_size), b.chunk_size, static_cast<ull>(count),
+            static_cast<ull>(link::kMaxChunks));
+    return false;
+  }
+  if (b.count != count) {
+    problem("begin: count %u, but %llu bytes in chunks of %u make %llu", b.count,
+            static_cast<ull>(b.total_size), b.chunk_size, static_cast<ull>(count));
+    return false;
+  }
+  if (b.digests.size() != std::size_t{b.count} * link::kChunkDigestSize) {
+    problem("begin: digest table of %llu bytes, %u chunks need %llu",
+            static_cast<ull>(b.digests.size()), b.count,
+            static_cast<ull>(std::size_t{b.count} * link::kChunkDigestSize));
+    return false;
+  }
+  return true;
+}
+
+void JobReceiver::refuse_begin(const link::BeginView& b, UploadAck& ack) const noexcept {
+  ack = UploadAck{};
+  ack.upload_id = b.upload_id;
+  ack.sequence = b.sequence;
+  ack.state = UploadState::rejected;
+  copy_text(ack.reason, problem_.data());
+}
+
+// Signature first: a begin that does not verify is counted and not answered (its id and
+// sequence are the sender's choice; a REJECTED ack to them would end the host's upload). The
+// table hash runs over at most kMaxChunks digests (decode_begin bounds it). Then: the header,
+// the current begin again (answered), the sequence, busy. Only a begin that passes all of them
+// changes the receiver; a refused one leaves the upload in progress (and the guard) exactly as
+// they were.
+BeginStatus JobReceiver::on_begin(const link::BeginView& b, UploadAck& ack) noexcept {
+  const Digest table = link::table_digest(b.digests);
+  const link::BeginMessage message = link::begin_message(b.upload_id, b.total_size,
+                                                         b.chunk_size, b.count, b.sequence, table);
+  if (!verify(message, b.signature, key_)) {
+    ++counters_.forged;
+    problem("signature: the begin (sequence %llu) does not verify with the host key "
+            "(not answered)",
+            static_cast<ull>(b.sequence));
+    return BeginStatus::forged;
+  }
+  if (!check_begin(b)) {
+    refuse_begin(b, ack);
+    return BeginStatus::refused;
+  }
+  if (state_ != UploadState::idle && b.upload_id == upload_id_ && b.sequence == begin_sequence_) {
+    make_ack(ack);
+    ack.sequence = b.sequence;
+    return BeginStatus::repeated;
+  }
+  if (!guard_->would_accept(b.sequence)) {
+    ++counters_.replayed;
+    problem("replay: begin sequence %llu is not above the last accepted %llu",
+            static_cast<ull>(b.sequence), static_cast<ull>(guard_->last()));
+    refuse_begin(b, ack);
+    return BeginStatus::replayed;
+  }
+  if (holding()) {
+    problem("busy: the job buffer holds accepted upload %016llx (not released)",
+            static_cast<ull>(upload_id_));
+    refuse_begin(b, ack);
+    return BeginStatus::busy;
+  }
+  (void)guard_->accept(b.sequence);
+  const bool resume = (state_ == UploadState::receiving || state_ == UploadState::complete) &&
+                      b.upload_id == upload_id_ && b.total_size == total_size_ &&
+                      b.chunk_size == chunk_size_ && b.count == count_ && table == table_hash_;
+  begin_sequence_ = b.sequence;
+  if (!resume) {
+    job_ = JobView{};
+    upload_id_ = b.upload_id;
+    total_size_ = b.total_size;
+    count_ = b.count;
+    chunk_size_ = b.chunk_size;
+    received_ = 0;
+    table_hash_ = table;
+    std::fill(bitmap_.begin(), bitmap_.begin() + (count_ + 63) / 64, 0);
+    std::memcpy(digests_.data(), b.digests.data(), b.digests.size());
+    verdict_sequence_ = 0;
+    verdict_[0] = '\0';
+    state_ = UploadState::receiving;
+  }
+  fill_ack(ack, b.sequence, "");
+  return resume ? BeginStatus::resumed : BeginStatus::started;
 }
 
 ChunkStatus JobReceiver::on_chunk(const link::ChunkView& c) noexcept {
-  const bool same = state_ != UploadState::idle && c.upload_id == upload_id_;
-  if (same && (state_ == UploadState::accepted || state_ == UploadState::rejected)) {
+  if (state_ == UploadState::idle || c.upload_id != upload_id_) {
+    ++counters_.foreign_chunks;  // no begin says it is ours: it cannot touch the upload
+    return ChunkStatus::foreign;
+  }
+  if (state_ == UploadState::accepted || state_ == UploadState::rejected) {
     ++counters_.duplicate_chunks;  // a late repeat of a decided upload
     return ChunkStatus::duplicate;
   }
   if (!check_chunk(c)) return ChunkStatus::refused;
-  if (same) {
-    if (c.count != count_ || c.total_size != total_size_ || c.chunk_size != chunk_size_) {
-      ++counters_.bad_chunks;
-      problem("chunk %u: header (%u chunks of %u, %llu bytes) differs from the upload's "
-              "(%u chunks of %u, %llu bytes)",
-              c.index, c.count, c.chunk_size, static_cast<ull>(c.total_size), count_,
-              chunk_size_, static_cast<ull>(total_size_));
-      return ChunkStatus::refused;
-    }
-    if (has(c.index)) {
-      ++counters_.duplicate_chunks;
-      return ChunkStatus::duplicate;
-    }
-  } else {
-    if (holding()) {
-      problem("busy: the job buffer holds accepted upload %016llx (not released)",
-              static_cast<ull>(upload_id_));
-      return ChunkStatus::busy;
-    }
-    start(c);
+  if (c.count != count_ || c.total_size != total_size_ || c.chunk_size != chunk_size_) {
+    ++counters_.bad_chunks;
+    problem("chunk %u: header (%u chunks of %u, %llu bytes) differs from the upload's "
+            "(%u chunks of %u, %llu bytes)",
+            c.index, c.count, c.chunk_size, static_cast<ull>(c.total_size), count_, chunk_size_,
+            static_cast<ull>(total_size_));
+    return ChunkStatus::refused;
+  }
+  if (has(c.index)) {
+    ++counters_.duplicate_chunks;
+    return ChunkStatus::duplicate;
+  }
+  // The CRC only catches damage; the begin's digest (signed by the host) catches forgery.
+  const link::ChunkDigest d = link::chunk_digest(c.data);
+  if (d != digests_[c.index]) {
+    ++counters_.bad_chunks;
+    ++counters_.digest_mismatch;
+    problem("chunk %u: data does not match its digest in the begin (forged or damaged)",
+            c.index);
+    return ChunkStatus::refused;
   }
   std::memcpy(buffer_.data() + c.offset, c.data.data(), c.data.size());
   bitmap_[c.index >> 6] |= std::uint64_t{1} << (c.index & 63);
@@ -200,11 +306,14 @@ void JobReceiver::fill_ack(UploadAck& ack, std::uint64_t sequence,
   copy_text(ack.reason, reason);
 }
 
-void JobReceiver::make_ack(UploadAck& ack) const noexcept {
-  fill_ack(ack, 0, state_ == UploadState::receiving ? problem_.data() : verdict_.data());
-}
+// The reason is the verdict's (empty before it): never what a chunk or forged message made
+// last_problem() say, since anybody on the link can send those.
+void JobReceiver::make_ack(UploadAck& ack) const noexcept { fill_ack(ack, 0, verdict_.data()); }
 
-void JobReceiver::on_commit(const CommitView& commit, UploadAck& ack) noexcept {
+// Until every chunk is held a commit cannot be verified (its signature covers the whole file),
+// so the answers before that only list what is missing or say that nothing is held, never a
+// verdict; after the verdict, the verdict is repeated with its own sequence.
+bool JobReceiver::on_commit(const CommitView& commit, UploadAck& ack) noexcept {
   if (state_ == UploadState::idle || commit.upload_id != upload_id_) {
     // Nothing of this upload here: say so (count 0) and the host sends every chunk.
     ack = UploadAck{};
@@ -217,54 +326,62 @@ void JobReceiver::on_commit(const CommitView& commit, UploadAck& ack) noexcept {
                     static_cast<ull>(upload_id_));
     } else {
       ack.state = UploadState::idle;
-      std::snprintf(ack.reason.data(), ack.reason.size(), "no chunk of upload %016llx held",
+      std::snprintf(ack.reason.data(), ack.reason.size(),
+                    "no upload %016llx here (no begin, or another begin replaced it)",
                     static_cast<ull>(commit.upload_id));
     }
-    return;
+    return true;
   }
   switch (state_) {
-    case UploadState::receiving: fill_ack(ack, commit.sequence, problem_.data()); return;
+    case UploadState::receiving: fill_ack(ack, commit.sequence, ""); return true;
     case UploadState::accepted:
-    case UploadState::rejected: fill_ack(ack, verdict_sequence_, verdict_.data()); return;
-    case UploadState::complete: decide(commit, ack); return;
+    case UploadState::rejected: fill_ack(ack, verdict_sequence_, verdict_.data()); return true;
+    case UploadState::complete: return decide(commit, ack);
     case UploadState::idle: break;
   }
+  return true;
 }
 
-// Size and CRC first (cheap, and they name a damaged upload), then the signature, then the
-// sequence, then the job itself. Only a commit that is the host's (signature) and fresh
-// (sequence) decides the upload for good: a forged or replayed commit is answered REJECTED but
-// leaves the upload complete, so that it cannot be used to spoil a genuine upload.
-void JobReceiver::decide(const CommitView& commit, UploadAck& ack) noexcept {
-  const auto refuse = [&](const char* why) {
-    fill_ack(ack, commit.sequence, why);
-    ack.state = UploadState::rejected;
+// Every chunk held matched the signed begin's digest, so the bytes are the host's: a commit
+// whose size or CRC is not theirs cannot carry the host's signature over them. Such commits
+// and those whose signature fails are counted (forged) and not answered, as a forged begin:
+// their id and sequence are the sender's choice, and a REJECTED ack would end the host's
+// upload. Size and CRC first only because they are cheaper than the file's digest. A verified
+// commit that names another sequence than the begin's (the begin took it from the guard) is
+// answered REJECTED but leaves the upload complete; only then is the job itself checked, and
+// that verdict is final.
+bool JobReceiver::decide(const CommitView& commit, UploadAck& ack) noexcept {
+  const auto unverified = [this] {
+    ++counters_.forged;
+    return false;
   };
   const std::span<const std::uint8_t> bytes = buffer_.first(total_size_);
   if (commit.total_size != total_size_) {
-    problem("size: the commit says %llu bytes, the chunks hold %llu",
+    problem("size: the commit says %llu bytes, the chunks hold %llu (not answered)",
             static_cast<ull>(commit.total_size), static_cast<ull>(total_size_));
-    return refuse(problem_.data());
+    return unverified();
   }
   const std::uint32_t crc = crc32(bytes);
   if (crc != commit.crc32) {
-    problem("job CRC-32 %08x of the assembled bytes, the commit says %08x", crc, commit.crc32);
-    return refuse(problem_.data());
+    problem("job CRC-32 %08x of the assembled bytes, the commit says %08x (not answered)", crc,
+            commit.crc32);
+    return unverified();
   }
   const link::CommitMessage message = link::commit_message(
       commit.upload_id, commit.total_size, commit.crc32, commit.sequence, job_digest(bytes));
   if (!verify(message, commit.signature, key_)) {
-    ++counters_.forged;
-    problem("signature: the commit (sequence %llu) does not verify with the host key",
+    problem("signature: the commit (sequence %llu) does not verify with the host key "
+            "(not answered)",
             static_cast<ull>(commit.sequence));
-    return refuse(problem_.data());
+    return unverified();
   }
-  const std::uint64_t last = guard_->last();
-  if (!guard_->accept(commit.sequence)) {
+  if (commit.sequence != begin_sequence_) {
     ++counters_.replayed;
-    problem("replay: sequence %llu is not above the last accepted %llu",
-            static_cast<ull>(commit.sequence), static_cast<ull>(last));
-    return refuse(problem_.data());
+    problem("replay: commit sequence %llu is not the sequence %llu of the upload's begin",
+            static_cast<ull>(commit.sequence), static_cast<ull>(begin_sequence_));
+    fill_ack(ack, commit.sequence, problem_.data());
+    ack.state = UploadState::rejected;
+    return true;
   }
   verdict_sequence_ = commit.sequence;
   const JobResult r = job_.open(bytes);
@@ -276,6 +393,7 @@ void JobReceiver::decide(const CommitView& commit, UploadAck& ack) noexcept {
     verdict_[0] = '\0';
   }
   fill_ack(ack, verdict_sequence_, verdict_.data());
+  return true;
 }
 
 void JobReceiver::release() noexcept {
@@ -286,6 +404,8 @@ void JobReceiver::release() noexcept {
   count_ = 0;
   chunk_size_ = 0;
   received_ = 0;
+  begin_sequence_ = 0;
+  table_hash_ = Digest{};
   verdict_sequence_ = 0;
   verdict_[0] = '\0';
   problem_[0] = '\0';

@@ -26,6 +26,7 @@ LinkServer::LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& ve
   subs_[0] = lcm_->subscribe(link::kChunkChannel, &LinkServer::handle_chunk, this);
   subs_[1] = lcm_->subscribe(link::kCommitChannel, &LinkServer::handle_commit, this);
   subs_[2] = lcm_->subscribe(link::kCommandChannel, &LinkServer::handle_command, this);
+  subs_[3] = lcm_->subscribe(link::kBeginChannel, &LinkServer::handle_begin, this);
   if (subs_[0] != nullptr) subs_[0]->setQueueCapacity(options.chunk_queue);
 }
 
@@ -44,6 +45,21 @@ void LinkServer::send_ack() {
   to_lcm(ack_, ack_msg_);
   lcm_->publish(link::kAckChannel, &ack_msg_);
   ++stats_.acks_sent;
+}
+
+void LinkServer::handle_begin(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  ++stats_.begins;
+  link::BeginView begin;
+  const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data),
+                                          rbuf->data_size);
+  if (link::decode_begin(raw, begin) != link::DecodeStatus::ok) {
+    ++decode_counters_.truncated;
+    return;
+  }
+  // A begin that does not verify gets no answer (counted by the receiver): see
+  // link_protocol.hpp, only what the host signed is answered.
+  if (receiver_->on_begin(begin, ack_) == BeginStatus::forged) return;
+  send_ack();
 }
 
 void LinkServer::handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -82,7 +98,7 @@ void LinkServer::handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string
     return;
   }
   const UploadState before = receiver_->state();
-  receiver_->on_commit(commit, ack_);
+  if (!receiver_->on_commit(commit, ack_)) return;  // did not verify: no answer (counted)
   const bool decided = receiver_->state() == UploadState::accepted ||
                        receiver_->state() == UploadState::rejected;
   const bool accepted_now =

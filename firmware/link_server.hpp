@@ -1,10 +1,13 @@
 #pragma once
 // The controller's end of the host link on an LCM instance (comms thread, non-RT): feeds job
-// chunks and commits to a JobReceiver and publishes its acks, checks commands with a
-// CommandVerifier and hands each one to a callback, and publishes status and telemetry.
+// begins, chunks and commits to a JobReceiver and publishes its acks (one for every begin and
+// every commit that verifies or cannot be verified yet, none for a forged one; and one when an
+// upload's last chunk arrives), checks commands with a CommandVerifier and hands each one to a
+// callback, and publishes status and telemetry.
 // Call handle() in the comms thread's loop; the callbacks run inside it.
 //
-// Chunks are read in place from LCM's receive buffer (link_protocol.hpp decode_chunk), and
+// Begins and chunks are read in place from LCM's receive buffer (link_protocol.hpp
+// decode_begin, decode_chunk), and
 // commits and commands decode into members without allocating; liblcm itself allocates when
 // it receives and publishes, which is why this lives in the comms thread, never the RT one.
 //
@@ -45,6 +48,7 @@ class LinkServer {
     int chunk_queue = 64;     // chunks LCM may queue for handle() before it drops (udpm)
   };
   struct Stats {
+    std::uint64_t begins = 0;
     std::uint64_t chunks = 0;         // chunk messages handled (after injected loss)
     std::uint64_t commits = 0;
     std::uint64_t commands = 0;
@@ -82,6 +86,7 @@ class LinkServer {
   [[nodiscard]] const Stats& stats() const noexcept { return stats_; }
 
  private:
+  void handle_begin(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_command(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -92,7 +97,7 @@ class LinkServer {
   CommandVerifier* verifier_;
   LossInjector chunk_loss_;
   LossInjector ack_loss_;
-  lcm::Subscription* subs_[3] = {nullptr, nullptr, nullptr};
+  lcm::Subscription* subs_[4] = {nullptr, nullptr, nullptr, nullptr};
   CommandHandler command_handler_;
   AcceptHandler accept_handler_;
   coweld_lcm::job_commit_t commit_msg_{};

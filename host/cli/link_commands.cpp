@@ -153,8 +153,10 @@ int upload(const UploadOpts& o) {
     std::cout << "accepted: " << r.bytes << " bytes in " << r.chunk_count << " chunks (" << r.resends << " resent), "
               << fixed(r.seconds, 3) << " s; the controller loads it (state JobLoaded) unless it is busy\n";
   } else {
-    std::cout << (r.outcome == link::UploadOutcome::rejected ? "rejected: " : "no answer: ") << r.reason
-              << " (resume with --resume " << r.upload_id << ")\n";
+    // The uploader's reason names --resume itself when the controller lost the upload.
+    std::cout << (r.outcome == link::UploadOutcome::rejected ? "rejected: " : "no answer: ") << r.reason;
+    if (r.reason.find("--resume") == std::string::npos) std::cout << " (resume with --resume " << r.upload_id << ")";
+    std::cout << "\n";
   }
   return r.accepted() ? 0 : 1;
 }

@@ -77,6 +77,7 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
   r.bytes = job.size();
   r.chunk_size = chunk_size;
   r.chunk_count = count;
+  const coweld_lcm::job_begin_t begin = make_begin(job, r.upload_id, chunk_size, sequence, key_);
   const coweld_lcm::job_commit_t commit = make_commit(job, r.upload_id, sequence, key_);
   r.crc32 = static_cast<std::uint32_t>(commit.crc32);
 
@@ -91,16 +92,48 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
   acks_received_ = 0;
   ack_received_ = 0;
 
-  // Chunks below `next_new` have been sent at least once; `resend` are those of them the
-  // controller reported missing. resume: the first round sends nothing but the commit.
-  std::uint32_t next_new = options_.resume ? static_cast<std::uint32_t>(count) : 0;
-  std::vector<std::uint32_t> resend;
-  const std::size_t window_chunks =
-      options_.window == 0 ? count : std::max<std::size_t>(1, (options_.window + chunk_size - 1) / chunk_size);
   std::vector<std::uint8_t> wire;
   const auto publish = [this](const char* channel, const void* data, std::size_t n) {
     if (lcm_->publish(channel, data, static_cast<unsigned>(n)) != 0)
       throw std::runtime_error(std::string("upload: LCM publish on ") + channel + " failed");
+  };
+  const auto wait_answer = [&] {
+    answered_ = false;
+    const auto deadline = Clock::now() + options_.ack_timeout;
+    while (!answered_) {
+      const auto left =
+          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
+      if (left <= 0) break;
+      if (lcm_->handleTimeout(static_cast<int>(left)) < 0)
+        throw std::runtime_error("upload: LCM receive failed");
+    }
+  };
+  // The begin, until the controller answers it (a begin is idempotent: the same begin again
+  // gets the upload's current state). False: refused (outcome rejected) or never answered.
+  std::vector<std::uint8_t> begin_wire(static_cast<std::size_t>(begin.getEncodedSize()));
+  if (begin.encode(begin_wire.data(), 0, static_cast<int>(begin_wire.size())) !=
+      static_cast<int>(begin_wire.size()))
+    throw std::runtime_error("upload: cannot encode the begin");
+  const auto begin_upload = [&]() -> bool {
+    for (int k = 0; k < options_.max_rounds; ++k) {
+      publish(kBeginChannel, begin_wire.data(), begin_wire.size());
+      ++r.begins_sent;
+      wait_answer();
+      if (!answered_) continue;
+      r.reason = ack_reason_;
+      if (ack_state_ == coweld_lcm::job_ack_t::REJECTED) {
+        r.outcome = UploadOutcome::rejected;
+        return false;
+      }
+      return true;
+    }
+    // The controller does not answer a begin whose signature it cannot verify (a refusal of
+    // an unverified begin would let anybody end an upload), so say that this may be why.
+    r.reason = "no answer to the begin within " + std::to_string(options_.ack_timeout.count()) +
+               " ms (" + std::to_string(r.begins_sent) +
+               " sent): no controller there, or it does not verify the begin's signature "
+               "(does its host public key match this secret key?)";
+    return false;
   };
   const auto send_chunk = [&](std::uint32_t i) {
     ChunkView c;
@@ -118,7 +151,20 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
     publish(kChunkChannel, wire.data(), wire.size());
   };
 
-  bool decided = false;
+  // Chunks below `next_new` have been sent at least once; `resend` are those of them the
+  // controller reported missing. resume: the begin's answer lists what it still lacks.
+  bool decided = !begin_upload();
+  std::uint32_t next_new = 0;
+  std::vector<std::uint32_t> resend;
+  if (!decided && options_.resume && ack_count_ == count && ack_received_ > 0) {
+    next_new = static_cast<std::uint32_t>(count);
+    for (std::uint32_t i : ack_missing_)
+      if (i < count) resend.push_back(i);
+  }
+  const std::size_t window_chunks =
+      options_.window == 0 ? count
+                           : std::max<std::size_t>(1, (options_.window + chunk_size - 1) / chunk_size);
+
   int idle_rounds = 0;
   std::size_t last_received = 0;
   std::uint32_t high_water = next_new;  // chunks sent once so far
@@ -129,16 +175,7 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
     resend.clear();
     lcm_->publish(kCommitChannel, &commit);
     ++r.commits_sent;
-
-    answered_ = false;
-    const auto deadline = Clock::now() + options_.ack_timeout;
-    while (!answered_) {
-      const auto left =
-          std::chrono::duration_cast<std::chrono::milliseconds>(deadline - Clock::now()).count();
-      if (left <= 0) break;
-      if (lcm_->handleTimeout(static_cast<int>(left)) < 0)
-        throw std::runtime_error("upload: LCM receive failed");
-    }
+    wait_answer();
 
     if (options_.progress) {
       UploadProgress p;
@@ -172,9 +209,14 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
         break;
       case coweld_lcm::job_ack_t::RECEIVING:
         if (ack_count_ == 0) {
-          // The controller holds nothing of it (restarted, another upload came between, all
-          // lost, or a resume of an upload it never saw): from the first chunk again.
-          next_new = 0;
+          // The controller holds nothing of it (restarted, released, or another begin replaced
+          // it). Beginning again would need a new sequence number: this upload's is used up
+          // (the begin took it), so stop and let the caller run again with a fresh one.
+          r.outcome = UploadOutcome::no_answer;
+          r.reason = "controller no longer holds upload " + std::to_string(r.upload_id) +
+                     " (restarted, released or replaced): run again with --resume " +
+                     std::to_string(r.upload_id);
+          decided = true;
         } else {
           // The lowest missing ones (at most kAckMaxMissing); more are listed once these are in.
           for (std::uint32_t i : ack_missing_)

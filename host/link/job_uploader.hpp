@@ -1,13 +1,22 @@
 #pragma once
 // Host: uploads a job file to the controller over LCM (common/link_protocol.hpp) and returns
-// its verdict. Each round sends the chunks the controller reported missing plus at most
-// `window` bytes of chunks not sent yet, then the signed commit, and waits for the answer:
-// the chunks it still misses (next round), or its verdict. The commit doubles as the poll, and
-// because the controller handles messages in order, its answer also paces the sender: never
-// more than about a window is in flight, so a UDP receive buffer cannot overflow with a
-// 10 MB burst. A round without an answer within ack_timeout only commits again (a commit is
-// idempotent: after the verdict it returns the same verdict), so lost chunks, commits and
-// acks all heal; max_rounds bounds the rounds that make no progress.
+// its verdict. First the signed begin (header, sequence, a digest of every chunk), sent again
+// every ack_timeout until the controller answers it (at most max_rounds times); a begin it
+// refuses (replay, busy, size) ends the upload as rejected with its reason. Then
+// rounds: each sends the chunks the controller reported missing plus at most `window` bytes of
+// chunks not sent yet, then the signed commit, and waits for the answer: the chunks it still
+// misses (next round), or its verdict. The commit doubles as the poll, and because the
+// controller handles messages in order, its answer also paces the sender: never more than
+// about a window is in flight, so a UDP receive buffer cannot overflow with a 10 MB burst. A
+// round without an answer within ack_timeout only commits again (a commit is idempotent: after
+// the verdict it returns the same verdict), so lost chunks, commits and acks all heal;
+// max_rounds bounds the rounds that make no progress. If the controller answers that it holds
+// nothing of the upload (restarted, released, or another begin replaced it), the upload stops
+// with outcome no_answer and says so: beginning again needs a new sequence number (run again
+// with resume, which sends what the controller lacks). A begin the controller cannot verify
+// (another key) gets no answer at all, so that ends as no_answer too.
+//
+// The begin and the commit carry the same sequence number (the one given to upload()).
 //
 // lcm::LCM is used directly: upload() calls lcm.handleTimeout() while it waits, so with
 // memq:// the controller's handlers on the same instance run inside it (one-process tests).
@@ -46,11 +55,11 @@ struct UploadOptions {
   /// New bytes sent per round (rounded up to whole chunks, at least one); 0: everything at
   /// once (fine for memq://, overflows UDP receive buffers with big jobs).
   std::size_t window = 2u << 20;
-  std::chrono::milliseconds ack_timeout{2000};  // per round, from the commit
-  int max_rounds = 10;           // rounds in a row without progress before giving up
+  std::chrono::milliseconds ack_timeout{2000};  // per round, from the commit (or the begin)
+  int max_rounds = 10;           // rounds in a row without progress (or begins) before giving up
   std::uint64_t upload_id = 0;   // 0: a random one
-  /// Resume an interrupted upload (same upload_id): the first round sends only the commit,
-  /// and the controller's answer says which chunks it still lacks.
+  /// Resume an interrupted upload (same upload_id): the begin's answer says which chunks the
+  /// controller still holds, and only the missing ones are sent.
   bool resume = false;
   // Loss injection (tests): seeded fractions of outgoing chunks and incoming acks dropped.
   double chunk_loss = 0.0;
@@ -62,7 +71,7 @@ struct UploadOptions {
 enum class UploadOutcome : std::uint8_t {
   accepted,   // the controller validated and staged the job
   rejected,   // the controller refused it: reason says why
-  no_answer,  // no verdict after max_rounds rounds
+  no_answer,  // no verdict: none after max_rounds rounds, or the controller lost the upload
 };
 const char* to_string(UploadOutcome o) noexcept;
 
@@ -77,6 +86,7 @@ struct UploadResult {
   std::size_t chunk_count = 0;
   std::size_t chunks_sent = 0;     // transmissions, resends included (injected losses too)
   std::size_t resends = 0;         // chunks_sent - chunk_count
+  std::size_t begins_sent = 0;
   std::size_t commits_sent = 0;
   std::size_t acks_received = 0;   // acks of this upload, after injected loss
   std::size_t chunks_dropped = 0;  // injected
@@ -97,7 +107,8 @@ class JobUploader {
   JobUploader(const JobUploader&) = delete;
   JobUploader& operator=(const JobUploader&) = delete;
 
-  /// Uploads `job` signed with sequence number `sequence` (see sequence_file.hpp). Throws only
+  /// Uploads `job`, its begin and commit signed with sequence number `sequence` (see
+  /// sequence_file.hpp; one number per upload). Throws only
   /// on local errors (empty or oversized job, LCM publish failure); the controller's answer is
   /// in the result.
   UploadResult upload(std::span<const std::uint8_t> job, std::uint64_t sequence);

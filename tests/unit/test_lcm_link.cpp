@@ -1,7 +1,8 @@
-// The host link over LCM: the zero-copy chunk codec against lcm-gen's, whole uploads over
-// memq:// in one process (pumped: the uploader's handleTimeout runs the controller's
+// The host link over LCM: the zero-copy chunk and begin codecs against lcm-gen's, whole uploads
+// over memq:// in one process (pumped: the uploader's handleTimeout runs the controller's
 // handlers), lost chunks and acks, forged / replayed / unsigned / truncated messages, an
-// interrupted upload resumed, a second upload while an accepted job is held, commands, the
+// attacker on the link sending chunks of other uploads and forged chunks with correct CRCs,
+// an interrupted upload resumed, a second upload while an accepted job is held, commands, the
 // status and telemetry messages, and one upload over udpm inside a private network namespace.
 #include "common/crc32.hpp"
 #include "common/link_protocol.hpp"
@@ -16,14 +17,19 @@
 #include "link_test_job.hpp"
 
 #include <coweld_lcm/job_ack_t.hpp>
+#include <coweld_lcm/job_begin_t.hpp>
 #include <coweld_lcm/job_chunk_t.hpp>
 #include <coweld_lcm/status_t.hpp>
 #include <coweld_lcm/telemetry_t.hpp>
 #include <gtest/gtest.h>
 #include <lcm/lcm-cpp.hpp>
+#include <sodium.h>
 
+#include <array>
 #include <atomic>
 #include <cstdio>
+#include <cstring>
+#include <functional>
 #include <cstdlib>
 #include <sched.h>
 #include <sys/wait.h>
@@ -103,6 +109,72 @@ TEST(ChunkCodec, MatchesTheGeneratedEncoderAndDecoder) {
   Bytes other = theirs;
   other[0] ^= 1;
   EXPECT_EQ(link::decode_chunk(other, d), link::DecodeStatus::wrong_type);
+}
+
+TEST(BeginCodec, MatchesTheGeneratedEncoderAndTheSignedBytes) {
+  const Bytes& job = job_bytes();
+  const std::uint64_t id = 0xF00DFACE12345678ull;  // top bit set
+  const coweld_lcm::job_begin_t g = link::make_begin(job, id, 4096, 0x8000000000000007ull,
+                                                     host_key().secret_key);
+  const std::size_t count = (job.size() + 4095) / 4096;
+  ASSERT_EQ(g.count, static_cast<std::int32_t>(count));
+  ASSERT_EQ(g.digests.size(), 16 * count);
+  Bytes wire(static_cast<std::size_t>(g.getEncodedSize()));
+  ASSERT_EQ(g.encode(wire.data(), 0, static_cast<int>(wire.size())), static_cast<int>(wire.size()));
+  ASSERT_EQ(wire.size(), 108 + 16 * count);
+
+  link::BeginView v;
+  ASSERT_EQ(link::decode_begin(wire, v), link::DecodeStatus::ok);
+  EXPECT_EQ(v.upload_id, id);
+  EXPECT_EQ(v.total_size, job.size());
+  EXPECT_EQ(v.chunk_size, 4096u);
+  EXPECT_EQ(v.count, count);
+  EXPECT_EQ(v.sequence, 0x8000000000000007ull);
+  EXPECT_EQ(v.digests.data(), wire.data() + 108);  // in place, no copy
+  EXPECT_EQ(0, std::memcmp(v.signature.data(), g.signature, 64));
+  // Each table entry is crypto_generichash(16) of its chunk, recomputed independently here.
+  for (std::size_t i = 0; i < count; ++i) {
+    std::array<std::uint8_t, 16> d{};
+    const std::size_t at = i * 4096, n = std::min<std::size_t>(4096, job.size() - at);
+    crypto_generichash(d.data(), d.size(), job.data() + at, n, nullptr, 0);
+    EXPECT_EQ(0, std::memcmp(d.data(), v.digests.data() + 16 * i, 16)) << i;
+  }
+  // The signature covers tag + fields (LE) + BLAKE2b-256 of the table, built here by hand.
+  std::vector<std::uint8_t> m;
+  const auto le = [&](std::uint64_t x, int n) {
+    for (int k = 0; k < n; ++k) m.push_back(static_cast<std::uint8_t>(x >> (8 * k)));
+  };
+  for (char ch : std::string("coweld/begin/v1")) m.push_back(static_cast<std::uint8_t>(ch));
+  le(id, 8);
+  le(job.size(), 8);
+  le(4096, 4);
+  le(count, 4);
+  le(0x8000000000000007ull, 8);
+  std::array<std::uint8_t, 32> h{};
+  crypto_generichash(h.data(), h.size(), g.digests.data(), g.digests.size(), nullptr, 0);
+  m.insert(m.end(), h.begin(), h.end());
+  ASSERT_EQ(m.size(), link::kBeginMessageSize);
+  const link::BeginMessage bm =
+      link::begin_message(id, job.size(), 4096, static_cast<std::uint32_t>(count),
+                          0x8000000000000007ull, link::table_digest(g.digests));
+  EXPECT_TRUE(std::equal(m.begin(), m.end(), bm.begin(), bm.end()));
+  EXPECT_TRUE(verify(m, v.signature, host_key().public_key));
+
+  EXPECT_EQ(link::decode_begin(std::span(wire).first(107), v), link::DecodeStatus::truncated);
+  EXPECT_EQ(link::decode_begin(std::span(wire).first(wire.size() - 1), v),
+            link::DecodeStatus::truncated);
+  Bytes longer = wire;
+  longer.push_back(0);
+  EXPECT_EQ(link::decode_begin(longer, v), link::DecodeStatus::oversized);
+  Bytes huge = wire;
+  huge[104] = 0x00;  // digests_size: 16 MiB, above 16 * kMaxChunks
+  huge[105] = 0xFF;
+  EXPECT_EQ(link::decode_begin(huge, v), link::DecodeStatus::oversized);
+  Bytes other = wire;
+  other[0] ^= 1;
+  EXPECT_EQ(link::decode_begin(other, v), link::DecodeStatus::wrong_type);
+  link::ChunkView c;
+  EXPECT_EQ(link::decode_chunk(wire, c), link::DecodeStatus::wrong_type);
 }
 
 // ------------------------------------------------------------------------------------------
@@ -187,7 +259,7 @@ TEST_F(Memq, LostChunksAndAcksOnBothEndsStillComplete) {
               static_cast<unsigned long long>(server.stats().acks_dropped));
 }
 
-TEST_F(Memq, EveryCommitAckLostGivesNoAnswerAndChangesNothingElse) {
+TEST_F(Memq, EveryAckLostGivesNoAnswerAndNoChunkIsSent) {
   fw::LinkServer::Options so;
   so.ack_loss = 1.0;
   fw::LinkServer server(lcm, rx, verifier, so);
@@ -197,32 +269,106 @@ TEST_F(Memq, EveryCommitAckLostGivesNoAnswerAndChangesNothingElse) {
   link::JobUploader up(lcm, host_key().secret_key, o);
   const link::UploadResult r = up.upload(job_bytes(), 1);
   EXPECT_EQ(r.outcome, link::UploadOutcome::no_answer);
-  EXPECT_EQ(r.rounds, 1 + o.max_rounds) << "the first round sent chunks: progress";
-  EXPECT_EQ(r.chunks_sent, r.chunk_count) << "without an answer only the commit is repeated";
-  EXPECT_EQ(r.commits_sent, 4u);
-  // The controller did accept it (only its answers were lost).
-  EXPECT_EQ(rx.state(), fw::UploadState::accepted);
+  EXPECT_NE(r.reason.find("begin"), std::string::npos) << r.reason;
+  EXPECT_EQ(r.begins_sent, 3u) << "the begin is resent until answered, max_rounds times";
+  EXPECT_EQ(r.chunks_sent, 0u) << "no chunk before the begin is answered";
+  EXPECT_EQ(r.commits_sent, 0u);
+  EXPECT_EQ(r.rounds, 0);
+  // The controller did begin it (only its answers were lost) and took each repeat as such.
+  EXPECT_EQ(server.stats().begins, 3u);
+  EXPECT_EQ(rx.state(), fw::UploadState::receiving);
+  EXPECT_EQ(rx.received(), 0u);
+  EXPECT_EQ(guard.last(), 1u);
+}
+
+// An attacker on the link: whenever it sees a begin it sends a chunk of its own upload and a
+// forged copy (right upload_id, other bytes, correct CRC) of every chunk, ahead of the real
+// ones. Before the begin existed, the first foreign chunk dropped the upload and the forged
+// ones spoiled it.
+TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
+  fw::LinkServer server(lcm, rx, verifier);
+  std::vector<Bytes> fakes;
+  Bytes wire;
+  std::size_t foreign_sent = 0, forged_sent = 0;
+  struct Attacker {
+    std::function<void(const lcm::ReceiveBuffer*)> on_begin;
+    void on(const lcm::ReceiveBuffer* rb, const std::string&) { on_begin(rb); }
+  } attacker;
+  attacker.on_begin = [&](const lcm::ReceiveBuffer* rb) {
+    link::BeginView b;
+    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) !=
+        link::DecodeStatus::ok)
+      return;
+    const Bytes& job = job_bytes();
+    for (std::uint32_t i = 0; i < b.count; ++i) {
+      link::ChunkView c;
+      c.index = i;
+      c.count = b.count;
+      c.chunk_size = b.chunk_size;
+      c.total_size = b.total_size;
+      c.offset = std::uint64_t{i} * b.chunk_size;
+      const std::size_t n = std::min<std::size_t>(b.chunk_size, b.total_size - c.offset);
+      fakes.emplace_back(job.begin() + static_cast<long>(c.offset),
+                         job.begin() + static_cast<long>(c.offset + n));
+      fakes.back()[n / 2] ^= 0x5A;
+      c.data = fakes.back();
+      c.crc32 = crc32(c.data);
+      c.upload_id = b.upload_id ^ 0x1;  // another upload
+      link::encode_chunk(c, wire);
+      lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
+      ++foreign_sent;
+      c.upload_id = b.upload_id;  // this one, forged
+      link::encode_chunk(c, wire);
+      lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
+      ++forged_sent;
+    }
+  };
+  fakes.reserve(4096);
+  lcm.subscribe(link::kBeginChannel, &Attacker::on, &attacker);
+  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  const link::UploadResult r = up.upload(job_bytes(), 1);
+  ASSERT_TRUE(r.accepted()) << r.reason;
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+  EXPECT_EQ(r.resends, 0u);
+  EXPECT_EQ(foreign_sent, r.chunk_count);
+  const fw::LinkCounters c = server.counters();
+  EXPECT_EQ(c.foreign_chunks, foreign_sent);
+  EXPECT_EQ(c.digest_mismatch, forged_sent);
+  EXPECT_EQ(c.bad_chunks, forged_sent);
 }
 
 TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
   fw::LinkServer server(lcm, rx, verifier);
   const KeyPair stranger = generate_key_pair();
+  std::uint64_t accepted_id = 0;
   {
-    link::JobUploader up(lcm, stranger.secret_key, small_chunks());
+    // Another key: the controller does not answer a begin it cannot verify (counted).
+    link::UploadOptions o = small_chunks();
+    o.max_rounds = 2;
+    o.ack_timeout = 50ms;
+    link::JobUploader up(lcm, stranger.secret_key, o);
     const link::UploadResult r = up.upload(job_bytes(), 5);
-    EXPECT_EQ(r.outcome, link::UploadOutcome::rejected);
+    EXPECT_EQ(r.outcome, link::UploadOutcome::no_answer);
     EXPECT_NE(r.reason.find("signature"), std::string::npos) << r.reason;
+    EXPECT_EQ(r.begins_sent, 2u);
+    EXPECT_EQ(r.acks_received, 0u);
+    EXPECT_EQ(r.chunks_sent, 0u);
     EXPECT_FALSE(rx.job().valid());
+    EXPECT_EQ(server.stats().acks_sent, 0u);
   }
   {
     link::JobUploader up(lcm, host_key().secret_key, small_chunks());
-    EXPECT_TRUE(up.upload(job_bytes(), 5).accepted());
+    const link::UploadResult a = up.upload(job_bytes(), 5);
+    EXPECT_TRUE(a.accepted()) << a.reason;
+    accepted_id = a.upload_id;
     rx.release();
     const link::UploadResult r = up.upload(job_bytes(), 5);  // same sequence again
     EXPECT_EQ(r.outcome, link::UploadOutcome::rejected);
     EXPECT_NE(r.reason.find("replay"), std::string::npos) << r.reason;
+    EXPECT_EQ(r.chunks_sent, 0u) << "a refused begin ends the upload before any chunk";
+    EXPECT_EQ(rx.state(), fw::UploadState::idle);
   }
-  EXPECT_EQ(server.counters().forged, 1u);
+  EXPECT_EQ(server.counters().forged, 2u);
   EXPECT_EQ(server.counters().replayed, 1u);
 
   std::vector<fw::CommandCheck> got;
@@ -235,7 +381,7 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
   forger.send(fw::CommandKind::start, 7);
   sender.send(fw::CommandKind::start, 8);
   sender.send(fw::CommandKind::pause, 8);  // replayed
-  sender.send(fw::CommandKind::load, 9, rx.upload_id());
+  sender.send(fw::CommandKind::load, 9, accepted_id);
   while (server.handle(0) > 0) {
   }
   ASSERT_EQ(got.size(), 6u);
@@ -248,11 +394,187 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
   EXPECT_EQ(got[3].command.id, 8u);
   EXPECT_EQ(got[4].verdict, fw::CommandVerdict::replayed);
   EXPECT_EQ(got[5].verdict, fw::CommandVerdict::accepted);
-  EXPECT_EQ(got[5].upload_id, rx.upload_id());
+  EXPECT_EQ(got[5].upload_id, accepted_id);
   const fw::LinkCounters c = server.counters();
   EXPECT_EQ(c.unsigned_messages, 2u);
-  EXPECT_EQ(c.forged, 2u);
+  EXPECT_EQ(c.forged, 3u);  // two begins, one command
   EXPECT_EQ(c.replayed, 2u);
+}
+
+// The begin's upload_id and sequence are on the wire: an attacker who copies them into a begin
+// signed with its own key used to get a REJECTED answer to them, which ended the host's upload
+// while the controller went on receiving it.
+TEST_F(Memq, AForgedBeginWithTheRealIdAndSequenceDoesNotStopTheUpload) {
+  fw::LinkServer server(lcm, rx, verifier);
+  const KeyPair stranger = generate_key_pair();
+  std::size_t forged_sent = 0;
+  struct Attacker {
+    std::function<void(const lcm::ReceiveBuffer*)> f;
+    void on(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
+  } attacker;
+  attacker.f = [&](const lcm::ReceiveBuffer* rb) {
+    link::BeginView b;
+    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) !=
+            link::DecodeStatus::ok ||
+        verify(link::begin_message(b.upload_id, b.total_size, b.chunk_size, b.count, b.sequence,
+                                   link::table_digest(b.digests)),
+               b.signature, stranger.public_key))
+      return;  // its own
+    const coweld_lcm::job_begin_t forged =
+        link::make_begin(job_bytes(), b.upload_id, b.chunk_size, b.sequence, stranger.secret_key);
+    lcm.publish(link::kBeginChannel, &forged);
+    ++forged_sent;
+  };
+  lcm.subscribe(link::kBeginChannel, &Attacker::on, &attacker);
+  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  const link::UploadResult r = up.upload(job_bytes(), 1);
+  ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
+  EXPECT_EQ(forged_sent, 1u);
+  EXPECT_EQ(server.counters().forged, 1u);
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+}
+
+// An interrupted upload whose chunks all arrived, resumed; an attacker who sees the resuming
+// begin sends a commit with its id and sequence signed with its own key, ahead of the host's.
+// Answered REJECTED, it used to end the upload.
+TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
+  fw::LinkServer server(lcm, rx, verifier);
+  const Bytes& job = job_bytes();
+  const std::uint64_t id = 0xD00D;
+  const auto first = link::make_begin(job, id, 4096, 1, host_key().secret_key);
+  lcm.publish(link::kBeginChannel, &first);
+  const std::size_t count = (job.size() + 4095) / 4096;
+  Bytes wire;
+  for (std::size_t i = 0; i < count; ++i) {
+    link::ChunkView c;
+    c.upload_id = id;
+    c.index = static_cast<std::uint32_t>(i);
+    c.count = static_cast<std::uint32_t>(count);
+    c.chunk_size = 4096;
+    c.total_size = job.size();
+    c.offset = i * 4096;
+    c.data = std::span(job).subspan(c.offset, std::min<std::size_t>(4096, job.size() - c.offset));
+    c.crc32 = crc32(c.data);
+    link::encode_chunk(c, wire);
+    lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
+  }
+  while (lcm.handleTimeout(0) > 0) {
+  }
+  ASSERT_EQ(rx.state(), fw::UploadState::complete);
+
+  const KeyPair stranger = generate_key_pair();
+  std::size_t forged_sent = 0;
+  struct Attacker {
+    std::function<void(const lcm::ReceiveBuffer*)> f;
+    void on(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
+  } attacker;
+  attacker.f = [&](const lcm::ReceiveBuffer* rb) {
+    link::BeginView b;
+    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) !=
+        link::DecodeStatus::ok)
+      return;
+    const auto forged = link::make_commit(job, b.upload_id, b.sequence, stranger.secret_key);
+    lcm.publish(link::kCommitChannel, &forged);
+    ++forged_sent;
+  };
+  lcm.subscribe(link::kBeginChannel, &Attacker::on, &attacker);
+  link::UploadOptions o = small_chunks();
+  o.upload_id = id;
+  o.resume = true;
+  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, o).upload(job, 2);
+  ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
+  EXPECT_EQ(forged_sent, 1u);
+  EXPECT_EQ(r.chunks_sent, 0u) << "every chunk was held: the begin is answered COMPLETE";
+  EXPECT_EQ(server.counters().forged, 1u);
+  EXPECT_TRUE(holds(job, buffer));
+}
+
+// The controller's side of both, seen on the ack channel: a forged begin and a forged commit
+// (the real id and sequence) get no ack at all, genuine ones do.
+TEST_F(Memq, ForgedBeginsAndCommitsAreNotAnswered) {
+  fw::LinkServer server(lcm, rx, verifier);
+  AckListener acks;
+  lcm.subscribe(link::kAckChannel, &AckListener::on, &acks);
+  const KeyPair stranger = generate_key_pair();
+  const Bytes& job = job_bytes();
+  const auto pump = [&] {
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  };
+  auto bad_header = link::make_begin(job, 7, 4096, 3, stranger.secret_key);
+  bad_header.count += 1;  // refused before its signature was checked, once
+  lcm.publish(link::kBeginChannel, &bad_header);
+  const auto forged_begin = link::make_begin(job, 7, 4096, 3, stranger.secret_key);
+  lcm.publish(link::kBeginChannel, &forged_begin);
+  pump();
+  EXPECT_EQ(acks.acks.size(), 0u);
+  EXPECT_EQ(server.counters().forged, 2u);
+  EXPECT_EQ(rx.state(), fw::UploadState::idle);
+
+  const auto begin = link::make_begin(job, 7, 4096, 3, host_key().secret_key);
+  lcm.publish(link::kBeginChannel, &begin);
+  pump();
+  ASSERT_EQ(acks.acks.size(), 1u);
+  EXPECT_EQ(acks.acks[0].state, coweld_lcm::job_ack_t::RECEIVING);
+  const std::size_t count = (job.size() + 4095) / 4096;
+  Bytes wire;
+  for (std::size_t i = 0; i < count; ++i) {
+    link::ChunkView c;
+    c.upload_id = 7;
+    c.index = static_cast<std::uint32_t>(i);
+    c.count = static_cast<std::uint32_t>(count);
+    c.chunk_size = 4096;
+    c.total_size = job.size();
+    c.offset = i * 4096;
+    c.data = std::span(job).subspan(c.offset, std::min<std::size_t>(4096, job.size() - c.offset));
+    c.crc32 = crc32(c.data);
+    link::encode_chunk(c, wire);
+    lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
+  }
+  pump();
+  ASSERT_EQ(acks.acks.size(), 2u);  // the COMPLETE notice
+  ASSERT_EQ(rx.state(), fw::UploadState::complete);
+  const auto forged_commit = link::make_commit(job, 7, 3, stranger.secret_key);
+  lcm.publish(link::kCommitChannel, &forged_commit);
+  pump();
+  EXPECT_EQ(acks.acks.size(), 2u) << "a forged commit must not be answered";
+  EXPECT_EQ(server.counters().forged, 3u);
+  EXPECT_EQ(rx.state(), fw::UploadState::complete);
+  const auto commit = link::make_commit(job, 7, 3, host_key().secret_key);
+  lcm.publish(link::kCommitChannel, &commit);
+  pump();
+  ASSERT_EQ(acks.acks.size(), 3u);
+  EXPECT_EQ(acks.acks[2].state, coweld_lcm::job_ack_t::ACCEPTED) << acks.acks[2].reason;
+}
+
+// The controller loses the upload half way (here: released after the first round). Its begin
+// took the upload's sequence, so beginning again with it could only be refused as a replay:
+// the uploader stops and says how to go on, and that works.
+TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
+  fw::LinkServer server(lcm, rx, verifier);
+  link::UploadOptions o = small_chunks();
+  o.window = 10 * 4096;  // several rounds
+  o.upload_id = 0xAB12;
+  int rounds_seen = 0;
+  o.progress = [&](const link::UploadProgress&) {
+    if (++rounds_seen == 1) rx.release();
+  };
+  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, o)
+                                   .upload(job_bytes(), 1);
+  EXPECT_EQ(r.outcome, link::UploadOutcome::no_answer) << r.reason;
+  EXPECT_NE(r.reason.find("no longer holds upload"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("--resume " + std::to_string(0xAB12)), std::string::npos) << r.reason;
+  EXPECT_EQ(r.begins_sent, 1u) << "the used sequence is not sent again";
+  EXPECT_EQ(server.counters().replayed, 0u);
+  EXPECT_EQ(rounds_seen, 2);
+
+  // What the reason says: run again, resuming (a fresh sequence number).
+  o.resume = true;
+  o.progress = nullptr;
+  const link::UploadResult again = link::JobUploader(lcm, host_key().secret_key, o)
+                                       .upload(job_bytes(), 2);
+  ASSERT_TRUE(again.accepted()) << again.reason;
+  EXPECT_TRUE(holds(job_bytes(), buffer));
 }
 
 TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
@@ -277,41 +599,62 @@ TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
   Bytes mw(static_cast<std::size_t>(cmd.getEncodedSize()));
   cmd.encode(mw.data(), 0, static_cast<int>(mw.size()));
   lcm.publish(link::kCommandChannel, mw.data(), static_cast<unsigned>(mw.size() - 1));
-  c.crc32 ^= 1;  // whole, but wrong CRC
+  const auto begin = link::make_begin(job, 1, 4096, 1, host_key().secret_key);
+  Bytes bw(static_cast<std::size_t>(begin.getEncodedSize()));
+  begin.encode(bw.data(), 0, static_cast<int>(bw.size()));
+  lcm.publish(link::kBeginChannel, bw.data(), static_cast<unsigned>(bw.size() - 1));
+  c.crc32 ^= 1;  // whole, but wrong CRC, and no begin for it: ignored as foreign
   link::encode_chunk(c, wire);
   lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
   while (server.handle(0) > 0) {
   }
-  EXPECT_EQ(server.counters().truncated, 4u);
-  EXPECT_EQ(server.counters().bad_chunks, 1u);
+  EXPECT_EQ(server.counters().truncated, 5u);
+  EXPECT_EQ(server.counters().foreign_chunks, 1u);
+  EXPECT_EQ(server.counters().bad_chunks, 0u);
   EXPECT_EQ(rx.state(), fw::UploadState::idle);
   EXPECT_EQ(guard.last(), 0u);
 }
 
 TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
   fw::LinkServer server(lcm, rx, verifier);
-  link::UploadOptions o = small_chunks();
-  o.upload_id = 0xC0FFEE;
-  o.max_rounds = 1;
-  o.chunk_loss = 0.5;  // half the chunks and every answer lost: the upload gives up
-  o.ack_loss = 1.0;
-  const link::UploadResult first = link::JobUploader(lcm, host_key().secret_key, o)
-                                       .upload(job_bytes(), 1);
-  EXPECT_EQ(first.outcome, link::UploadOutcome::no_answer);
+  // A host that died half way: its begin (sequence 1) and every other chunk.
+  const Bytes& job = job_bytes();
+  const std::uint64_t id = 0xC0FFEE;
+  const coweld_lcm::job_begin_t begin = link::make_begin(job, id, 4096, 1, host_key().secret_key);
+  lcm.publish(link::kBeginChannel, &begin);
+  const std::size_t count = (job.size() + 4095) / 4096;
+  Bytes wire;
+  for (std::size_t i = 0; i < count; i += 2) {
+    link::ChunkView c;
+    c.upload_id = id;
+    c.index = static_cast<std::uint32_t>(i);
+    c.count = static_cast<std::uint32_t>(count);
+    c.chunk_size = 4096;
+    c.total_size = job.size();
+    c.offset = i * 4096;
+    c.data = std::span(job).subspan(c.offset, std::min<std::size_t>(4096, job.size() - c.offset));
+    c.crc32 = crc32(c.data);
+    link::encode_chunk(c, wire);
+    lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
+  }
+  while (lcm.handleTimeout(0) > 0) {
+  }
   ASSERT_EQ(rx.state(), fw::UploadState::receiving);
   const std::size_t missing = rx.chunk_count() - rx.received();
-  ASSERT_GT(missing, 0u);
+  ASSERT_EQ(missing, count / 2);
 
-  o.max_rounds = 5;
-  o.chunk_loss = 0.0;
-  o.ack_loss = 0.0;
+  // Resumed with a fresh sequence number (what `coweld upload --resume` does).
+  link::UploadOptions o = small_chunks();
+  o.upload_id = id;
   o.resume = true;
   const link::UploadResult second = link::JobUploader(lcm, host_key().secret_key, o)
-                                        .upload(job_bytes(), 1);
+                                        .upload(job, 2);
   ASSERT_TRUE(second.accepted()) << second.reason;
   EXPECT_EQ(second.chunks_sent, missing);
-  EXPECT_TRUE(holds(job_bytes(), buffer));
+  EXPECT_EQ(second.begins_sent, 1u);
+  EXPECT_TRUE(holds(job, buffer));
   EXPECT_EQ(rx.counters().duplicate_chunks, 0u);
+  EXPECT_EQ(guard.last(), 2u);
 }
 
 TEST_F(Memq, SecondUploadGoesToTheOtherBufferAndLeavesTheAcceptedJobAlone) {
