@@ -53,6 +53,26 @@ const Bytes& job_bytes() {
   return b;
 }
 
+// Publishes chunks first, first + step, ... of `job` cut into `chunk`-byte pieces as upload `id`.
+void publish_chunks(lcm::LCM& lcm, const Bytes& job, std::uint64_t id, std::size_t chunk, std::size_t first = 0,
+                    std::size_t step = 1) {
+  const std::size_t count = (job.size() + chunk - 1) / chunk;
+  Bytes wire;
+  for (std::size_t i = first; i < count; i += step) {
+    link::ChunkView c;
+    c.upload_id = id;
+    c.index = static_cast<std::uint32_t>(i);
+    c.count = static_cast<std::uint32_t>(count);
+    c.chunk_size = static_cast<std::uint32_t>(chunk);
+    c.total_size = job.size();
+    c.offset = i * chunk;
+    c.data = std::span(job).subspan(c.offset, std::min<std::size_t>(chunk, job.size() - c.offset));
+    c.crc32 = crc32(c.data);
+    link::encode_chunk(c, wire);
+    lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
+  }
+}
+
 // ------------------------------------------------------------------------------------------
 // Chunk codec
 
@@ -443,21 +463,7 @@ TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
   const std::uint64_t id = 0xD00D;
   const auto first = link::make_begin(job, id, 4096, 1, host_key().secret_key);
   lcm.publish(link::kBeginChannel, &first);
-  const std::size_t count = (job.size() + 4095) / 4096;
-  Bytes wire;
-  for (std::size_t i = 0; i < count; ++i) {
-    link::ChunkView c;
-    c.upload_id = id;
-    c.index = static_cast<std::uint32_t>(i);
-    c.count = static_cast<std::uint32_t>(count);
-    c.chunk_size = 4096;
-    c.total_size = job.size();
-    c.offset = i * 4096;
-    c.data = std::span(job).subspan(c.offset, std::min<std::size_t>(4096, job.size() - c.offset));
-    c.crc32 = crc32(c.data);
-    link::encode_chunk(c, wire);
-    lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
-  }
+  publish_chunks(lcm, job, id, 4096);
   while (lcm.handleTimeout(0) > 0) {
   }
   ASSERT_EQ(rx.state(), fw::UploadState::complete);
@@ -516,21 +522,7 @@ TEST_F(Memq, ForgedBeginsAndCommitsAreNotAnswered) {
   pump();
   ASSERT_EQ(acks.acks.size(), 1u);
   EXPECT_EQ(acks.acks[0].state, coweld_lcm::job_ack_t::RECEIVING);
-  const std::size_t count = (job.size() + 4095) / 4096;
-  Bytes wire;
-  for (std::size_t i = 0; i < count; ++i) {
-    link::ChunkView c;
-    c.upload_id = 7;
-    c.index = static_cast<std::uint32_t>(i);
-    c.count = static_cast<std::uint32_t>(count);
-    c.chunk_size = 4096;
-    c.total_size = job.size();
-    c.offset = i * 4096;
-    c.data = std::span(job).subspan(c.offset, std::min<std::size_t>(4096, job.size() - c.offset));
-    c.crc32 = crc32(c.data);
-    link::encode_chunk(c, wire);
-    lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
-  }
+  publish_chunks(lcm, job, 7, 4096);
   pump();
   ASSERT_EQ(acks.acks.size(), 2u);  // the COMPLETE notice
   ASSERT_EQ(rx.state(), fw::UploadState::complete);
@@ -623,20 +615,7 @@ TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
   const coweld_lcm::job_begin_t begin = link::make_begin(job, id, 4096, 1, host_key().secret_key);
   lcm.publish(link::kBeginChannel, &begin);
   const std::size_t count = (job.size() + 4095) / 4096;
-  Bytes wire;
-  for (std::size_t i = 0; i < count; i += 2) {
-    link::ChunkView c;
-    c.upload_id = id;
-    c.index = static_cast<std::uint32_t>(i);
-    c.count = static_cast<std::uint32_t>(count);
-    c.chunk_size = 4096;
-    c.total_size = job.size();
-    c.offset = i * 4096;
-    c.data = std::span(job).subspan(c.offset, std::min<std::size_t>(4096, job.size() - c.offset));
-    c.crc32 = crc32(c.data);
-    link::encode_chunk(c, wire);
-    lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
-  }
+  publish_chunks(lcm, job, id, 4096, 0, 2);
   while (lcm.handleTimeout(0) > 0) {
   }
   ASSERT_EQ(rx.state(), fw::UploadState::receiving);
