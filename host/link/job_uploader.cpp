@@ -120,6 +120,10 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
       ++r.begins_sent;
       wait_answer();
       if (!answered_) continue;
+      // An answer to this begin describes this upload. "No upload" (count 0) with our id and
+      // sequence is the controller's answer to a commit it cannot place, e.g. one forged while
+      // this begin was lost on the way: not an answer to the begin, so send it again.
+      if (ack_state_ != coweld_lcm::job_ack_t::REJECTED && ack_count_ != count) continue;
       r.reason = ack_reason_;
       if (ack_state_ == coweld_lcm::job_ack_t::REJECTED) {
         r.outcome = UploadOutcome::rejected;

@@ -30,6 +30,7 @@
 #include <cstdio>
 #include <cstring>
 #include <functional>
+#include <optional>
 #include <cstdlib>
 #include <sched.h>
 #include <sys/wait.h>
@@ -566,6 +567,41 @@ TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
   const link::UploadResult again = link::JobUploader(lcm, host_key().secret_key, o)
                                        .upload(job_bytes(), 2);
   ASSERT_TRUE(again.accepted()) << again.reason;
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+}
+
+// The first begin is lost on its way to the controller, and somebody answers for it the way
+// the controller answers a commit it cannot place ("no upload": RECEIVING, count 0, with the
+// id and sequence seen on the wire). The host must not take that for the begin's answer (it
+// would send chunks nobody assembles and give up); it sends the begin again.
+TEST_F(Memq, ANoUploadAnswerIsNotTheBeginsAnswer) {
+  std::optional<fw::LinkServer> server;  // deaf to the first begin
+  struct Impostor {
+    std::function<void(const lcm::ReceiveBuffer*)> f;
+    void on(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
+  } impostor;
+  int begins_seen = 0;
+  impostor.f = [&](const lcm::ReceiveBuffer* rb) {
+    link::BeginView b;
+    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) != link::DecodeStatus::ok) {
+      return;
+    }
+    if (++begins_seen > 1) return;
+    coweld_lcm::job_ack_t a{};
+    a.upload_id = static_cast<std::int64_t>(b.upload_id);
+    a.sequence = static_cast<std::int64_t>(b.sequence);
+    a.state = coweld_lcm::job_ack_t::RECEIVING;
+    a.count = 0;
+    a.missing_count = 0;
+    a.reason = "no upload";
+    lcm.publish(link::kAckChannel, &a);
+    server.emplace(lcm, rx, verifier);  // hears from the next message on
+  };
+  lcm::Subscription* sub = lcm.subscribe(link::kBeginChannel, &Impostor::on, &impostor);
+  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, small_chunks()).upload(job_bytes(), 1);
+  lcm.unsubscribe(sub);
+  ASSERT_TRUE(r.accepted()) << r.reason;
+  EXPECT_EQ(r.begins_sent, 2u);
   EXPECT_TRUE(holds(job_bytes(), buffer));
 }
 
