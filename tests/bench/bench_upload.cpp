@@ -83,15 +83,19 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
   fw::UploadAck ack;
   std::uint64_t seq = 0;
   bool ok = true;
-  // on_begin alone (the signing is the host's, outside the timing), a fresh sequence each.
-  std::vector<double> only;
-  for (int i = 0; i < reps; ++i) {
+  // The same begin with the next sequence number, signed as the host would.
+  const auto next_begin = [&] {
     ++seq;
     v.sequence = seq;
     const Signature s = sign(link::begin_message(7, job.size(), v.chunk_size, v.count, seq,
                                                  link::table_digest(msg.digests)),
                              key.secret_key);
     std::memcpy(v.signature.data(), s.data(), s.size());
+  };
+  // on_begin alone (the signing is the host's, outside the timing), a fresh sequence each.
+  std::vector<double> only;
+  for (int i = 0; i < reps; ++i) {
+    next_begin();
     rx.release();
     const auto t0 = std::chrono::steady_clock::now();
     ok = ok && rx.on_begin(v, ack) == fw::BeginStatus::started;
@@ -116,12 +120,7 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
   // Every chunk through the receiver (CRC + digest + copy), after the begin.
   const double t_chunks = median_seconds(reps, [&] {
     rx.release();
-    ++seq;
-    v.sequence = seq;
-    const Signature s = sign(link::begin_message(7, job.size(), v.chunk_size, v.count, seq,
-                                                 link::table_digest(msg.digests)),
-                             key.secret_key);
-    std::memcpy(v.signature.data(), s.data(), s.size());
+    next_begin();
     ok = ok && rx.on_begin(v, ack) == fw::BeginStatus::started;
     for (std::size_t i = 0; i < count; ++i) {
       link::ChunkView c;

@@ -74,6 +74,29 @@ void publish_chunks(lcm::LCM& lcm, const Bytes& job, std::uint64_t id, std::size
   }
 }
 
+// Somebody else on the link who watches the begins: `on` gets every begin that decodes, for
+// as long as the watcher lives.
+class BeginWatcher {
+ public:
+  BeginWatcher(lcm::LCM& lcm, std::function<void(const link::BeginView&)> on) : lcm_(lcm), on_(std::move(on)) {
+    sub_ = lcm_.subscribe(link::kBeginChannel, &BeginWatcher::handle, this);
+  }
+  ~BeginWatcher() { lcm_.unsubscribe(sub_); }
+  BeginWatcher(const BeginWatcher&) = delete;
+  BeginWatcher& operator=(const BeginWatcher&) = delete;
+
+ private:
+  void handle(const lcm::ReceiveBuffer* rb, const std::string&) {
+    link::BeginView b;
+    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) == link::DecodeStatus::ok) {
+      on_(b);
+    }
+  }
+  lcm::LCM& lcm_;
+  std::function<void(const link::BeginView&)> on_;
+  lcm::Subscription* sub_ = nullptr;
+};
+
 // ------------------------------------------------------------------------------------------
 // Chunk codec
 
@@ -311,15 +334,8 @@ TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
   std::vector<Bytes> fakes;
   Bytes wire;
   std::size_t foreign_sent = 0, forged_sent = 0;
-  struct Attacker {
-    std::function<void(const lcm::ReceiveBuffer*)> on_begin;
-    void on(const lcm::ReceiveBuffer* rb, const std::string&) { on_begin(rb); }
-  } attacker;
-  attacker.on_begin = [&](const lcm::ReceiveBuffer* rb) {
-    link::BeginView b;
-    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) !=
-        link::DecodeStatus::ok)
-      return;
+  fakes.reserve(4096);
+  const BeginWatcher attacker(lcm, [&](const link::BeginView& b) {
     const Bytes& job = job_bytes();
     for (std::uint32_t i = 0; i < b.count; ++i) {
       link::ChunkView c;
@@ -343,9 +359,7 @@ TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
       lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size()));
       ++forged_sent;
     }
-  };
-  fakes.reserve(4096);
-  lcm.subscribe(link::kBeginChannel, &Attacker::on, &attacker);
+  });
   link::JobUploader up(lcm, host_key().secret_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << r.reason;
@@ -429,15 +443,8 @@ TEST_F(Memq, AForgedBeginWithTheRealIdAndSequenceDoesNotStopTheUpload) {
   fw::LinkServer server(lcm, rx, verifier);
   const KeyPair stranger = generate_key_pair();
   std::size_t forged_sent = 0;
-  struct Attacker {
-    std::function<void(const lcm::ReceiveBuffer*)> f;
-    void on(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
-  } attacker;
-  attacker.f = [&](const lcm::ReceiveBuffer* rb) {
-    link::BeginView b;
-    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) !=
-            link::DecodeStatus::ok ||
-        verify(link::begin_message(b.upload_id, b.total_size, b.chunk_size, b.count, b.sequence,
+  const BeginWatcher attacker(lcm, [&](const link::BeginView& b) {
+    if (verify(link::begin_message(b.upload_id, b.total_size, b.chunk_size, b.count, b.sequence,
                                    link::table_digest(b.digests)),
                b.signature, stranger.public_key))
       return;  // its own
@@ -445,8 +452,7 @@ TEST_F(Memq, AForgedBeginWithTheRealIdAndSequenceDoesNotStopTheUpload) {
         link::make_begin(job_bytes(), b.upload_id, b.chunk_size, b.sequence, stranger.secret_key);
     lcm.publish(link::kBeginChannel, &forged);
     ++forged_sent;
-  };
-  lcm.subscribe(link::kBeginChannel, &Attacker::on, &attacker);
+  });
   link::JobUploader up(lcm, host_key().secret_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
@@ -471,20 +477,11 @@ TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
 
   const KeyPair stranger = generate_key_pair();
   std::size_t forged_sent = 0;
-  struct Attacker {
-    std::function<void(const lcm::ReceiveBuffer*)> f;
-    void on(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
-  } attacker;
-  attacker.f = [&](const lcm::ReceiveBuffer* rb) {
-    link::BeginView b;
-    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) !=
-        link::DecodeStatus::ok)
-      return;
+  const BeginWatcher attacker(lcm, [&](const link::BeginView& b) {
     const auto forged = link::make_commit(job, b.upload_id, b.sequence, stranger.secret_key);
     lcm.publish(link::kCommitChannel, &forged);
     ++forged_sent;
-  };
-  lcm.subscribe(link::kBeginChannel, &Attacker::on, &attacker);
+  });
   link::UploadOptions o = small_chunks();
   o.upload_id = id;
   o.resume = true;
@@ -576,16 +573,8 @@ TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
 // would send chunks nobody assembles and give up); it sends the begin again.
 TEST_F(Memq, ANoUploadAnswerIsNotTheBeginsAnswer) {
   std::optional<fw::LinkServer> server;  // deaf to the first begin
-  struct Impostor {
-    std::function<void(const lcm::ReceiveBuffer*)> f;
-    void on(const lcm::ReceiveBuffer* rb, const std::string&) { f(rb); }
-  } impostor;
   int begins_seen = 0;
-  impostor.f = [&](const lcm::ReceiveBuffer* rb) {
-    link::BeginView b;
-    if (link::decode_begin({static_cast<const std::uint8_t*>(rb->data), rb->data_size}, b) != link::DecodeStatus::ok) {
-      return;
-    }
+  const BeginWatcher impostor(lcm, [&](const link::BeginView& b) {
     if (++begins_seen > 1) return;
     coweld_lcm::job_ack_t a{};
     a.upload_id = static_cast<std::int64_t>(b.upload_id);
@@ -596,10 +585,8 @@ TEST_F(Memq, ANoUploadAnswerIsNotTheBeginsAnswer) {
     a.reason = "no upload";
     lcm.publish(link::kAckChannel, &a);
     server.emplace(lcm, rx, verifier);  // hears from the next message on
-  };
-  lcm::Subscription* sub = lcm.subscribe(link::kBeginChannel, &Impostor::on, &impostor);
+  });
   const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, small_chunks()).upload(job_bytes(), 1);
-  lcm.unsubscribe(sub);
   ASSERT_TRUE(r.accepted()) << r.reason;
   EXPECT_EQ(r.begins_sent, 2u);
   EXPECT_TRUE(holds(job_bytes(), buffer));
