@@ -2,8 +2,9 @@ cmake_minimum_required(VERSION 3.25)
 project(coweld VERSION 0.1.0 LANGUAGES C CXX)
 
 # coweld: cooperative multi-robot pipe welding (host planner + RT controller firmware).
-# Layers: common <- board <- firmware <- host. Each folder's CMakeLists.txt defines one
-# target per component; tests/ builds one GoogleTest executable per test file.
+# Layers: common <- board <- firmware <- host (README "Layout"). Each layer's CMakeLists.txt
+# names its libraries and the folders each is built from; tools/check-layers enforces which
+# folder may include which. tests/ mirrors the tree, one GoogleTest executable per test file.
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -48,19 +49,36 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZLIB_PC REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(SODIUM_PC REQUIRED IMPORTED_TARGET libsodium)
 
-# coweld_component(NAME DIR [DEPS...]): a static library from every .cpp below DIR except
-# the files named main.cpp (those are programs). New files are picked up on the next build
-# (CONFIGURE_DEPENDS), so adding a concept means adding its .hpp/.cpp pair, nothing more.
-function(coweld_component name dir)
-  file(GLOB_RECURSE srcs CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/${dir}/*.cpp")
+# coweld_library(NAME [RT] [DIRS dir...] [FILES file...] [EXCLUDE file...] [DEPS target...]):
+# a static library of the .cpp files directly in each DIR (not below: every folder belongs
+# to exactly one library, named in its CMakeLists.txt) plus FILES, less EXCLUDE and main.cpp.
+# RT: the real-time core's rules, enforced by the compiler: no exceptions, no RTTI (the
+# library must build for an RTOS board; tools/check-layers checks its includes).
+# New files in a folder are picked up on the next build (CONFIGURE_DEPENDS).
+function(coweld_library name)
+  cmake_parse_arguments(A "RT" "" "DIRS;FILES;EXCLUDE;DEPS" ${ARGN})
+  set(srcs "")
+  foreach(d IN LISTS A_DIRS)
+    file(GLOB s CONFIGURE_DEPENDS "${PROJECT_SOURCE_DIR}/${d}/*.cpp")
+    list(APPEND srcs ${s})
+  endforeach()
+  foreach(f IN LISTS A_FILES)
+    list(APPEND srcs "${PROJECT_SOURCE_DIR}/${f}")
+  endforeach()
+  foreach(f IN LISTS A_EXCLUDE)
+    list(REMOVE_ITEM srcs "${PROJECT_SOURCE_DIR}/${f}")
+  endforeach()
   list(FILTER srcs EXCLUDE REGEX "/main\\.cpp$")
   if(srcs)
     add_library(${name} STATIC ${srcs})
-    target_link_libraries(${name} PUBLIC ${ARGN} PRIVATE coweld_warnings)
+    target_link_libraries(${name} PUBLIC ${A_DEPS} PRIVATE coweld_warnings)
     target_include_directories(${name} PUBLIC "${PROJECT_SOURCE_DIR}")
+    if(A_RT)
+      target_compile_options(${name} PRIVATE -fno-exceptions -fno-rtti)
+    endif()
   else()
     add_library(${name} INTERFACE)
-    target_link_libraries(${name} INTERFACE ${ARGN})
+    target_link_libraries(${name} INTERFACE ${A_DEPS})
     target_include_directories(${name} INTERFACE "${PROJECT_SOURCE_DIR}")
   endif()
 endfunction()
@@ -86,7 +104,7 @@ endif()
 #   coweld-host (component host): /usr/bin/coweld and tools/flash; depends on coweld-fw of the
 #                                 same version for the data files (and its in-process simulation
 #                                 uses the same firmware core and configs).
-# Installed programs find the data through common/data_paths.cpp: <exe>/../share/coweld.
+# Installed programs find the data through common/files/data_paths.cpp: <exe>/../share/coweld.
 include(GNUInstallDirs)
 set(COWELD_SHARE "${CMAKE_INSTALL_DATADIR}/coweld")
 install(TARGETS coweld RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}" COMPONENT host)
@@ -136,6 +154,6 @@ The coweld command line: cell planning (GA), OctoMap collision checks, the job c
 and signer, the uploader and monitor over LCM, the in-process simulation, tools/flash.")
 set(CPACK_DEBIAN_HOST_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18), liboctomap1.9 (>= 1.9.7), libfcl0.7 (>= 0.7.0), libccd2 (>= 2.0), coweld-fw (= ${PROJECT_VERSION})")
 set(CPACK_DEBIAN_HOST_PACKAGE_RECOMMENDS "openssh-client")
-# tests/unit/test_busload_cli.cpp (DebDepends) checks that these lists name the package of
+# tests/cli/test_busload_cli.cpp (DebDepends) checks that these lists name the package of
 # every library the built programs NEED (dpkg -S), so a library linked later is not forgotten.
 include(CPack)

@@ -1,14 +1,37 @@
 #pragma once
-// The board port for time: the only way the firmware reads the clock or waits. A board
-// implements it (board/linux: CLOCK_MONOTONIC + clock_nanosleep; board/sim: a virtual clock
-// for faster-than-real-time runs); the firmware never calls the OS clock itself, so the same
-// executive runs on hardware and in simulation.
+// The board port: everything the firmware's real-time core (firmware/runtime, safety,
+// fieldbus, control) needs from the board it runs on, and nothing else. The core links no OS
+// library, no board and no file system; a board gives it these objects:
+//
+//   BoardClock   (below)                 monotonic time and the absolute sleep of the cycle
+//   BoardIo      (below)                 grippers, fixture, arc, E-stop chain, collision inputs
+//   CanBus       (board/can_bus.hpp)     one CAN bus per robot (and one for a CiA 401 module)
+//   Datagram     (board/datagram.hpp)    one endpoint per F/T sensor (and per UDP CAN bus)
+//
+// What a new port (an RTOS board) implements, and how it is proven:
+//   1. These four interfaces over its drivers: all calls noexcept, allocation-free, lock-free
+//      and non-blocking except BoardClock::sleep_until_ns; open/connect-style calls are
+//      start-up only.
+//   2. A composition root like firmware/app/fw_runtime.cpp: create the clock, the I/O, a bus
+//      and a datagram endpoint per robot, then CellController (configure(), start()) and the
+//      Executive, and run it on the RT task at the configured priority.
+//   3. What the RT core does not do itself: memory locking and task priority
+//      (board/linux/rt_setup.hpp on Linux), the job upload link (firmware/link, LCM; an RTOS
+//      port brings its own transport to JobReceiver/CommandVerifier), configuration reading.
+// board/null is a complete port without a single OS call (tests/firmware/
+// test_rt_core_on_null_board.cpp runs the core on it); board/linux is the PREEMPT_RT one;
+// board/sim the simulated cell.
+//
+// BoardClock: the only way the firmware reads the clock or waits. A board implements it
+// (board/linux: CLOCK_MONOTONIC + clock_nanosleep; board/sim: a virtual clock for
+// faster-than-real-time runs; board/null: time that moves when the cycle sleeps); the firmware
+// never calls the OS clock itself, so the same executive runs on hardware and in simulation.
 //
 // Time is a monotonic count of nanoseconds since an arbitrary, board-defined origin (signed
 // 64-bit: ~292 years, no wrap in practice). It never goes backwards and is not wall time.
 // Both calls are on the RT path: noexcept, no allocation, no locks.
 
-#include "common/se3.hpp"
+#include "common/math/se3.hpp"
 
 #include <cstdint>
 

@@ -1,34 +1,86 @@
-# One GoogleTest executable per tests/unit/test_*.cpp, each linked to every component, and
-# its tests registered with ctest by gtest_discover_tests. Benchmarks live in tests/bench.
+# The tests mirror the tree: tests/<layer>/test_*.cpp is one GoogleTest executable that links
+# only the layer it tests, registered with ctest by gtest_discover_tests and labelled:
+#   common, board, firmware, host   label unit         (the library of that layer)
+#   integration                     label integration  (several layers: coweld_host)
+#   cli                             label cli          (runs the built programs)
+# plus `slow` for the executables named in COWELD_SLOW_TESTS. Shared helpers live in
+# tests/support. `ctest -L unit`, `ctest -LE slow`, ... select by label.
 find_package(GTest REQUIRED)
 include(GoogleTest)
 # Orocos KDL is an independent reference (FK, IK) for the kinematics tests and benchmarks.
 pkg_check_modules(KDL_PC REQUIRED IMPORTED_TARGET orocos-kdl)
 
-# Tests of the firmware core alone (no host code): they link only the core and the boards, so
-# the ThreadSanitizer stage of tools/run test, which builds these, need not build the host.
-set(COWELD_CORE_ONLY_TESTS test_lockfree test_executive test_can_buses)
+# The paper job, planned once per build (not once per test process): tests that include
+# tests/support/paper_job.hpp read it.
+set(COWELD_PAPER_JOB "${CMAKE_CURRENT_BINARY_DIR}/paper.job")
+add_custom_command(OUTPUT "${COWELD_PAPER_JOB}"
+  COMMAND coweld plan paper --no-check --quiet -o "${COWELD_PAPER_JOB}"
+  DEPENDS coweld "${COWELD_DATA_DIR}/cells/paper.yaml"
+  COMMENT "coweld plan paper --no-check: the tests' paper job" VERBATIM)
+# paper-clear planned for the real board's controller configuration (its period, its robots):
+# the job the README's board procedure uploads; tests/integration/test_period_source.cpp
+# admits it into a controller configured from that file.
+set(COWELD_PAPER_CLEAR_LINUX_JOB "${CMAKE_CURRENT_BINARY_DIR}/paper-clear-linux.job")
+add_custom_command(OUTPUT "${COWELD_PAPER_CLEAR_LINUX_JOB}"
+  COMMAND coweld plan paper-clear --no-check --quiet
+    --controller "${COWELD_DATA_DIR}/controllers/paper-linux.yaml" -o "${COWELD_PAPER_CLEAR_LINUX_JOB}"
+  DEPENDS coweld "${COWELD_DATA_DIR}/cells/paper-clear.yaml" "${COWELD_DATA_DIR}/controllers/paper-linux.yaml"
+  COMMENT "coweld plan paper-clear --controller paper-linux.yaml: the tests' real-board job" VERBATIM)
+add_custom_target(coweld_test_paper_job DEPENDS "${COWELD_PAPER_JOB}" "${COWELD_PAPER_CLEAR_LINUX_JOB}")
 
-file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/unit/test_*.cpp")
-foreach(src IN LISTS test_sources)
-  get_filename_component(name "${src}" NAME_WE)
-  add_executable(${name} "${src}")
-  if(name IN_LIST COWELD_CORE_ONLY_TESTS)
-    set(under_test coweld_firmware_core)
-  else()
-    set(under_test coweld_host)
-  endif()
-  # coweld_board_linux: the Linux port (SocketCAN, ...) is tested natively too.
-  target_link_libraries(${name} PRIVATE ${under_test} coweld_board_linux GTest::gtest GTest::gtest_main GTest::gmock PkgConfig::KDL_PC coweld_warnings)
-  target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
-  # The code under test is built as configured (Release: -O3); the test files themselves at
-  # -O1 compile about twice as fast, which keeps a clean CI build short on 2 cores.
-  if(CMAKE_BUILD_TYPE STREQUAL "Release")
-    target_compile_options(${name} PRIVATE -O1)
-  endif()
-  target_compile_definitions(${name} PRIVATE COWELD_BIN_DIR="$<TARGET_FILE_DIR:coweld>" COWELD_FW="$<TARGET_FILE:coweld-fw>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+set(COWELD_SLOW_TESTS test_fw_runtime test_fw_controller_paths test_sim_scenario test_lcm_link test_two_process)
+
+set(coweld_layer_libs_common coweld_common)
+set(coweld_layer_libs_board coweld_board_linux coweld_board_sim coweld_board_null)
+set(coweld_layer_libs_firmware coweld_fw_app coweld_board_null)
+set(coweld_layer_libs_host coweld_host)
+set(coweld_layer_libs_integration coweld_host coweld_board_linux coweld_board_null)
+set(coweld_layer_libs_cli coweld_host)
+set(coweld_layer_label_common unit)
+set(coweld_layer_label_board unit)
+set(coweld_layer_label_firmware unit)
+set(coweld_layer_label_host unit)
+set(coweld_layer_label_integration integration)
+set(coweld_layer_label_cli cli)
+
+foreach(layer common board firmware host integration cli)
+  file(GLOB test_sources CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/${layer}/test_*.cpp")
+  foreach(src IN LISTS test_sources)
+    get_filename_component(name "${src}" NAME_WE)
+    add_executable(${name} "${src}")
+    target_link_libraries(${name} PRIVATE ${coweld_layer_libs_${layer}} GTest::gtest GTest::gtest_main GTest::gmock
+      PkgConfig::KDL_PC coweld_warnings)
+    target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+    # The code under test is built as configured (Release: -O3); the test files themselves at
+    # -O1 compile about twice as fast, which keeps a clean CI build short on 2 cores.
+    if(CMAKE_BUILD_TYPE STREQUAL "Release")
+      target_compile_options(${name} PRIVATE -O1)
+    endif()
+    set(labels ${coweld_layer_label_${layer}} ${layer})
+    if(name IN_LIST COWELD_SLOW_TESTS)
+      list(APPEND labels slow)
+    endif()
+    file(READ "${src}" test_text)
+    if(test_text MATCHES "support/paper_job\\.hpp|COWELD_PAPER_JOB|COWELD_PAPER_CLEAR_LINUX_JOB")
+      add_dependencies(${name} coweld_test_paper_job)
+      target_compile_definitions(${name} PRIVATE COWELD_PAPER_JOB="${COWELD_PAPER_JOB}"
+        COWELD_PAPER_CLEAR_LINUX_JOB="${COWELD_PAPER_CLEAR_LINUX_JOB}")
+    endif()
+    if(layer STREQUAL "cli" OR layer STREQUAL "integration" OR layer STREQUAL "firmware")
+      target_compile_definitions(${name} PRIVATE COWELD_BIN_DIR="$<TARGET_FILE_DIR:coweld>"
+        COWELD_FW="$<TARGET_FILE:coweld-fw>")
+    endif()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    # Labels are a list, which gtest_discover_tests' PROPERTIES cannot carry through its
+    # generated script; a script of our own, read by ctest after the discovered tests, sets
+    # them on the list of names discovery leaves in <target>_TESTS.
+    string(APPEND coweld_label_script
+      "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
+  endforeach()
 endforeach()
+
+file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/coweld_test_labels.cmake" "${coweld_label_script}")
+set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${CMAKE_CURRENT_BINARY_DIR}/coweld_test_labels.cmake")
 
 if(COWELD_BUILD_BENCH)
   add_subdirectory(bench)

@@ -110,7 +110,7 @@ __attribute__((noinline)) void touch_stack(std::size_t bytes) {
 int g_dma_latency_fd = -1;
 
 RtStep step_mlockall(const RtSetupOptions& o, RtSetupReport& rep) {
-  RtStep s{"mlockall", RtStepStatus::skipped, ""};
+  RtStep s{"mlockall", RtStepStatus::kSkipped, ""};
   if (!o.lock_memory) {
     s.message = "not requested";
     return s;
@@ -120,13 +120,13 @@ RtStep step_mlockall(const RtSetupOptions& o, RtSetupReport& rep) {
     return s;
   }
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) {
-    s.status = RtStepStatus::applied;
+    s.status = RtStepStatus::kApplied;
     s.message = "MCL_CURRENT|MCL_FUTURE (VmLck " + proc_status_field("VmLck") + ")";
     rep.memory_locked = true;
     return s;
   }
   const int e = errno;
-  s.status = RtStepStatus::failed;
+  s.status = RtStepStatus::kFailed;
   s.message = "mlockall(MCL_CURRENT|MCL_FUTURE): " + errno_text(e) + "; " +
               rlimit_text(RLIMIT_MEMLOCK, "RLIMIT_MEMLOCK", " B") + "; VmSize " +
               proc_status_field("VmSize") + "; CAP_IPC_LOCK " +
@@ -135,7 +135,7 @@ RtStep step_mlockall(const RtSetupOptions& o, RtSetupReport& rep) {
 }
 
 RtStep step_stack(const RtSetupOptions& o, RtSetupReport& rep) {
-  RtStep s{"stack_prefault", RtStepStatus::skipped, ""};
+  RtStep s{"stack_prefault", RtStepStatus::kSkipped, ""};
   if (o.stack_prefault_bytes == 0) {
     s.message = "not requested";
     return s;
@@ -143,7 +143,7 @@ RtStep step_stack(const RtSetupOptions& o, RtSetupReport& rep) {
   pthread_attr_t attr;
   int rc = pthread_getattr_np(pthread_self(), &attr);
   if (rc != 0) {
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = "pthread_getattr_np: " + errno_text(rc);
     return s;
   }
@@ -152,7 +152,7 @@ RtStep step_stack(const RtSetupOptions& o, RtSetupReport& rep) {
   rc = pthread_attr_getstack(&attr, &base, &size);
   pthread_attr_destroy(&attr);
   if (rc != 0) {
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = "pthread_attr_getstack: " + errno_text(rc);
     return s;
   }
@@ -162,7 +162,7 @@ RtStep step_stack(const RtSetupOptions& o, RtSetupReport& rep) {
   const auto low = reinterpret_cast<std::uintptr_t>(base);
   const std::size_t left = top > low ? static_cast<std::size_t>(top - low) : 0;
   if (o.stack_prefault_bytes > left / 4 * 3) {
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = std::to_string(o.stack_prefault_bytes) + " B requested but only " +
                 std::to_string(left) + " B of the thread's " + std::to_string(size) +
                 " B stack are left below this frame (at most 3/4 of it may be touched); " +
@@ -170,7 +170,7 @@ RtStep step_stack(const RtSetupOptions& o, RtSetupReport& rep) {
     return s;
   }
   touch_stack(o.stack_prefault_bytes);
-  s.status = RtStepStatus::applied;
+  s.status = RtStepStatus::kApplied;
   s.message = std::to_string(o.stack_prefault_bytes) + " B touched of a " + std::to_string(size) +
               " B stack";
   rep.stack_prefaulted = true;
@@ -178,7 +178,7 @@ RtStep step_stack(const RtSetupOptions& o, RtSetupReport& rep) {
 }
 
 RtStep step_dma_latency(const RtSetupOptions& o, RtSetupReport& rep) {
-  RtStep s{"cpu_dma_latency", RtStepStatus::skipped, ""};
+  RtStep s{"cpu_dma_latency", RtStepStatus::kSkipped, ""};
   if (o.cpu_dma_latency_us < 0) {
     s.message = "not requested";
     return s;
@@ -187,7 +187,7 @@ RtStep step_dma_latency(const RtSetupOptions& o, RtSetupReport& rep) {
     g_dma_latency_fd = open("/dev/cpu_dma_latency", O_RDWR | O_CLOEXEC);
     if (g_dma_latency_fd < 0) {
       const int e = errno;
-      s.status = RtStepStatus::failed;
+      s.status = RtStepStatus::kFailed;
       s.message = "open /dev/cpu_dma_latency: " + errno_text(e);
       return s;
     }
@@ -195,18 +195,18 @@ RtStep step_dma_latency(const RtSetupOptions& o, RtSetupReport& rep) {
   const std::int32_t v = o.cpu_dma_latency_us;
   if (write(g_dma_latency_fd, &v, sizeof v) != static_cast<ssize_t>(sizeof v)) {
     const int e = errno;
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = "write /dev/cpu_dma_latency: " + errno_text(e);
     return s;
   }
-  s.status = RtStepStatus::applied;
+  s.status = RtStepStatus::kApplied;
   s.message = std::to_string(v) + " us, held open for the process lifetime";
   rep.dma_latency_held = true;
   return s;
 }
 
 RtStep step_fifo(const RtSetupOptions& o) {
-  RtStep s{"sched_fifo", RtStepStatus::skipped, ""};
+  RtStep s{"sched_fifo", RtStepStatus::kSkipped, ""};
   if (o.priority == 0) {
     s.message = "not requested";
     return s;
@@ -214,7 +214,7 @@ RtStep step_fifo(const RtSetupOptions& o) {
   const int lo = sched_get_priority_min(SCHED_FIFO);
   const int hi = sched_get_priority_max(SCHED_FIFO);
   if (o.priority < lo || o.priority > hi) {
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = "priority " + std::to_string(o.priority) + " outside SCHED_FIFO's " +
                 std::to_string(lo) + ".." + std::to_string(hi);
     return s;
@@ -225,7 +225,7 @@ RtStep step_fifo(const RtSetupOptions& o) {
   const std::string runtime = read_first_line("/proc/sys/kernel/sched_rt_runtime_us");
   const std::string period = read_first_line("/proc/sys/kernel/sched_rt_period_us");
   if (rc != 0) {
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = "pthread_setschedparam(SCHED_FIFO, " + std::to_string(o.priority) +
                 "): " + errno_text(rc) + "; " + rlimit_text(RLIMIT_RTPRIO, "RLIMIT_RTPRIO", "") +
                 "; CAP_SYS_NICE " + (has_capability(kCapSysNice) ? "present" : "absent") +
@@ -234,14 +234,14 @@ RtStep step_fifo(const RtSetupOptions& o) {
                 " (0 or a container cgroup without RT budget refuses SCHED_FIFO even to root)";
     return s;
   }
-  s.status = RtStepStatus::applied;
+  s.status = RtStepStatus::kApplied;
   s.message = "priority " + std::to_string(o.priority) + "; RT throttling " +
               (runtime.empty() ? "?" : runtime) + "/" + (period.empty() ? "?" : period) + " us";
   return s;
 }
 
 RtStep step_affinity(const RtSetupOptions& o) {
-  RtStep s{"affinity", RtStepStatus::skipped, ""};
+  RtStep s{"affinity", RtStepStatus::kSkipped, ""};
   if (o.cpu < 0) {
     s.message = "not requested";
     return s;
@@ -252,7 +252,7 @@ RtStep step_affinity(const RtSetupOptions& o) {
   CPU_ZERO(&allowed);
   if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
     const int e = errno;
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = "sched_getaffinity: " + errno_text(e);
     return s;
   }
@@ -260,7 +260,7 @@ RtStep step_affinity(const RtSetupOptions& o) {
                              std::to_string(configured) + " configured, allowed set " +
                              cpu_list(allowed);
   if (o.cpu >= CPU_SETSIZE || !CPU_ISSET(o.cpu, &allowed)) {
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = "cpu " + std::to_string(o.cpu) + " is not in this thread's allowed set (" +
                 counts + ")";
     return s;
@@ -271,12 +271,12 @@ RtStep step_affinity(const RtSetupOptions& o) {
   // pid 0: the calling thread (Linux affinity is per thread).
   if (sched_setaffinity(0, sizeof one, &one) != 0) {
     const int e = errno;
-    s.status = RtStepStatus::failed;
+    s.status = RtStepStatus::kFailed;
     s.message = "sched_setaffinity(cpu " + std::to_string(o.cpu) + "): " + errno_text(e) + " (" +
                 counts + ")";
     return s;
   }
-  s.status = RtStepStatus::applied;
+  s.status = RtStepStatus::kApplied;
   s.message = "cpu " + std::to_string(o.cpu) + " (" + counts + ")";
   return s;
 }
@@ -304,9 +304,9 @@ void read_back(RtSetupReport& rep) {
 
 const char* to_string(RtStepStatus s) noexcept {
   switch (s) {
-    case RtStepStatus::applied: return "applied";
-    case RtStepStatus::skipped: return "skipped";
-    case RtStepStatus::failed: return "failed";
+    case RtStepStatus::kApplied: return "applied";
+    case RtStepStatus::kSkipped: return "skipped";
+    case RtStepStatus::kFailed: return "failed";
   }
   return "?";
 }
@@ -343,10 +343,10 @@ const RtStep* RtSetupReport::step(const std::string& name) const noexcept {
 std::vector<std::string> RtSetupReport::warnings() const {
   std::vector<std::string> out;
   for (const RtStep& s : steps) {
-    if (s.status == RtStepStatus::failed) out.push_back(s.name + ": " + s.message);
+    if (s.status == RtStepStatus::kFailed) out.push_back(s.name + ": " + s.message);
   }
   if (!kernel.preempt_rt && step("kernel") != nullptr &&
-      step("kernel")->status != RtStepStatus::failed) {
+      step("kernel")->status != RtStepStatus::kFailed) {
     out.push_back("kernel: not PREEMPT_RT (" + kernel.evidence + ")");
   }
   return out;
@@ -354,7 +354,7 @@ std::vector<std::string> RtSetupReport::warnings() const {
 
 bool RtSetupReport::fully_rt() const noexcept {
   for (const RtStep& s : steps) {
-    if (s.status == RtStepStatus::failed) return false;
+    if (s.status == RtStepStatus::kFailed) return false;
   }
   return kernel.preempt_rt;
 }
@@ -368,9 +368,9 @@ RtSetupReport setup_rt(const RtSetupOptions& options) {
   rep.steps.push_back(step_fifo(options));
   rep.steps.push_back(step_affinity(options));
   rep.kernel = kernel_rt_info();
-  RtStep k{"kernel", RtStepStatus::applied, rep.kernel.evidence};
+  RtStep k{"kernel", RtStepStatus::kApplied, rep.kernel.evidence};
   if (!rep.kernel.preempt_rt) {
-    k.status = options.require_preempt_rt ? RtStepStatus::failed : RtStepStatus::skipped;
+    k.status = options.require_preempt_rt ? RtStepStatus::kFailed : RtStepStatus::kSkipped;
     k.message = "not PREEMPT_RT: " + rep.kernel.evidence;
   }
   rep.steps.push_back(k);
@@ -379,7 +379,7 @@ RtSetupReport setup_rt(const RtSetupOptions& options) {
   if (!options.allow_non_rt) {
     std::string failed;
     for (const RtStep& s : rep.steps) {
-      if (s.status != RtStepStatus::failed) continue;
+      if (s.status != RtStepStatus::kFailed) continue;
       failed += (failed.empty() ? "" : "; ") + s.name + ": " + s.message;
     }
     if (!failed.empty()) {

@@ -1,6 +1,6 @@
 #pragma once
 // Start-up real-time measures of the Linux board, applied once by the thread that will run
-// the cyclic executive, before the first cycle (DESIGN "Real-time rules"):
+// the cyclic executive, before the first cycle (no page faults, no preemption by others):
 //   1. mlockall(MCL_CURRENT | MCL_FUTURE): no page of the process is ever paged out, and
 //      pages mapped later are locked as they are faulted in;
 //   2. pre-fault a fixed amount of the calling thread's stack, so the first deep call chain
@@ -50,12 +50,12 @@ struct RtSetupOptions {
   bool require_preempt_rt = false;
 };
 
-enum class RtStepStatus : std::uint8_t { applied, skipped, failed };
+enum class RtStepStatus : std::uint8_t { kApplied, kSkipped, kFailed };
 const char* to_string(RtStepStatus s) noexcept;
 
 struct RtStep {
   std::string name;  // "mlockall", "stack_prefault", "cpu_dma_latency", "sched_fifo", "affinity", "kernel"
-  RtStepStatus status = RtStepStatus::skipped;
+  RtStepStatus status = RtStepStatus::kSkipped;
   std::string message;  // what was done, or why not (errno text, limits)
 };
 

@@ -1,6 +1,6 @@
 #include "board/linux/socketcan_bus.hpp"
 
-#include "common/cia402.hpp"
+#include "common/fieldbus/cia402.hpp"
 
 #include <cerrno>
 #include <cstring>
@@ -11,7 +11,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
-namespace coweld {
+namespace coweld::board {
 
 namespace socketcan {
 
@@ -133,4 +133,4 @@ CanStatus SocketCanBus::receive(CanFrame& out) noexcept {
   return CanStatus::kEmpty;
 }
 
-}  // namespace coweld
+}  // namespace coweld::board

@@ -6,7 +6,7 @@
 // open() is the start-up call; send() and receive() are the real-time ones (one write /
 // read with MSG_DONTWAIT, no allocation).
 
-#include "common/can_bus.hpp"
+#include "board/can_bus.hpp"
 
 #include <linux/can.h>
 
@@ -14,7 +14,7 @@
 #include <cstdint>
 #include <span>
 
-namespace coweld {
+namespace coweld::board {
 
 class SocketCanBus final : public CanBus {
  public:
@@ -54,4 +54,4 @@ bool from_kernel(const can_frame& in, CanFrame& out) noexcept;
 void to_kernel(const CanFrame& in, can_frame& out) noexcept;
 }  // namespace socketcan
 
-}  // namespace coweld
+}  // namespace coweld::board

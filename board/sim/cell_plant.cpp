@@ -1,6 +1,6 @@
 #include "board/sim/cell_plant.hpp"
 
-#include "common/opw_kinematics.hpp"
+#include "common/math/opw_kinematics.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,5 @@
 #pragma once
-// The simulated cell's physics (SPEC section 6): joint position servos, 6-axis spring-damper
+// The simulated cell's physics (cell file key sim): joint position servos, 6-axis spring-damper
 // grasps, a rigid workpiece with gravity and an external disturbance, wrist force/torque
 // sensors sampled at their own rate with noise and bias, and quantised encoders.
 //
@@ -24,9 +24,9 @@
 //   Gaussian noise; the controller takes the mean of the samples since its last read.
 // Deterministic for a seed.
 
-#include "common/cell_model.hpp"  // GraspCompliance, FtSensorModel: the cell file's own types
-#include "common/robot_model.hpp"
-#include "common/se3.hpp"
+#include "common/model/cell_model.hpp"  // GraspCompliance, FtSensorModel: the cell file's own types
+#include "common/model/robot_model.hpp"
+#include "common/math/se3.hpp"
 
 #include <cstdint>
 #include <random>

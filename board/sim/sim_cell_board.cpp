@@ -1,6 +1,6 @@
 #include "board/sim/sim_cell_board.hpp"
 
-#include "common/workpiece.hpp"
+#include "common/model/workpiece.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -41,7 +41,7 @@ std::vector<PlantRobotSetup> plant_robots_from_cell(const CellModel& cell) {
       if (be.robot == r.name) s.real_base = s.real_base * be.error;
     }
     s.q0 = r.home;
-    s.has_ft_sensor = r.role == RobotRole::transfer;
+    s.has_ft_sensor = r.role == RobotRole::kTransfer;
     if (s.has_ft_sensor) {
       if (!r.grasp) throw std::runtime_error("cell " + cell.name + ": transfer robot " + r.name + " has no grasp");
       s.grip_in_object = r.grasp->tcp_in_object;
@@ -93,7 +93,10 @@ SimCellBoard::SimCellBoard(const SimBoardConfig& config) : config_(config), plan
       fc.counts_per_force = rc.ft_counts_per_force;
       fc.counts_per_torque = rc.ft_counts_per_torque;
       fc.seed = config.plant.seed * 31 + i;
-      r.ft = std::make_unique<SimFtServer>(fc);
+      r.ft_pipe = std::make_unique<InprocDatagramPipe>();
+      // The sensor's end "listens" on the EtherDAQ port; the addresses are the pipe's only.
+      (void)r.ft_pipe->b().open("127.0.0.1", 49152);
+      r.ft = std::make_unique<SimFtServer>(r.ft_pipe->b(), fc);
     }
     robots_.push_back(std::move(r));
   }
@@ -111,9 +114,9 @@ SimCellBoard::SimCellBoard(const SimBoardConfig& config) : config_(config), plan
 
 SimCellBoard::~SimCellBoard() = default;
 
-std::uint16_t SimCellBoard::ft_port(int robot) const noexcept {
-  const Robot& r = robots_[static_cast<std::size_t>(robot)];
-  return r.ft ? r.ft->port() : 0;
+board::Datagram* SimCellBoard::ft_link(int robot) noexcept {
+  Robot& r = robots_[static_cast<std::size_t>(robot)];
+  return r.ft_pipe ? &r.ft_pipe->a() : nullptr;
 }
 
 SimFtServer* SimCellBoard::ft_server(int robot) noexcept { return robots_[static_cast<std::size_t>(robot)].ft.get(); }

@@ -1,6 +1,6 @@
 #pragma once
 // The simulated board: the whole simulated cell behind the board port, so the firmware runs
-// on it unchanged (DESIGN "board/sim").
+// on it unchanged (the port is board/port.hpp).
 //
 //  - clock: virtual time (ns). sleep_until_ns(t) is where the world moves: it hands the
 //    frames the controller sent to the simulated CiA 402 drives (at SYNC each enabled drive
@@ -25,9 +25,10 @@
 #include "board/port.hpp"
 #include "board/sim/cell_plant.hpp"
 #include "board/sim/sim_cia402_drive.hpp"
+#include "board/sim/inproc_datagram.hpp"
 #include "board/sim/sim_ft_server.hpp"
-#include "common/can_bus.hpp"
-#include "common/cell_model.hpp"
+#include "board/can_bus.hpp"
+#include "common/model/cell_model.hpp"
 
 #include <array>
 #include <atomic>
@@ -58,7 +59,7 @@ struct SimBoardConfig {
   double speed = 0.0;               // max virtual/wall time ratio; 0 = unpaced
 };
 
-/// The plant as a cell file describes it (SPEC section 6): servos, grasps, sensors, encoders
+/// The plant as a cell file describes it (cell_plant.hpp): servos, grasps, sensors, encoders
 /// exact (the drives quantise to counts), disturbance, mass properties of the workpiece,
 /// every robot at its home joints with its real base (calibration error included).
 /// Throws std::runtime_error when a transfer robot has no grasp.
@@ -92,8 +93,9 @@ class SimCellBoard final : public board::BoardClock, public board::BoardIo {
   void set_collision_inputs(std::uint32_t bits) noexcept { collisions_.store(bits, std::memory_order_release); }
   bool arc() const noexcept { return arc_; }
   int robot_count() const noexcept { return static_cast<int>(robots_.size()); }
-  /// UDP port of robot r's simulated F/T sensor on 127.0.0.1 (0: the robot has none).
-  std::uint16_t ft_port(int robot) const noexcept;
+  /// The controller's end of robot r's simulated F/T sensor link (nullptr: it has none). The
+  /// F/T driver opens and connects it like a socket; nothing leaves the process.
+  board::Datagram* ft_link(int robot) noexcept;
   SimFtServer* ft_server(int robot) noexcept;
   SimCia402Drives& drives(int robot) noexcept { return *robots_[static_cast<std::size_t>(robot)].drives; }
   CellPlant& plant() noexcept { return plant_; }
@@ -104,6 +106,7 @@ class SimCellBoard final : public board::BoardClock, public board::BoardIo {
   struct Robot {
     SimBoardRobot config;
     std::unique_ptr<SimCia402Drives> drives;
+    std::unique_ptr<InprocDatagramPipe> ft_pipe;  // a(): the controller's end, b(): the sensor's
     std::unique_ptr<SimFtServer> ft;
     Joints pending = Joints::Zero();  // targets taken at this SYNC
     bool synced = false;

@@ -1,6 +1,6 @@
 #pragma once
 // A simulated CANopen CiA 401 digital I/O module on the device end of a CAN bus: the other side
-// of firmware/cia401_io. It has
+// of firmware/fieldbus/cia401_io. It has
 //  - an NMT slave: boot-up message at power-on and after reset node / reset communication,
 //    pre-operational -> operational on "start remote node", stopped, pre-operational;
 //  - a heartbeat producer at 0x1017 (ms, written by SDO; 0 = off, the usual default);
@@ -19,8 +19,8 @@
 // reboot (boot-up, defaults again), refused SDO objects, inputs set by the test.
 // step() is allocation-free.
 
-#include "common/can_bus.hpp"
-#include "common/cia402.hpp"
+#include "board/can_bus.hpp"
+#include "common/fieldbus/cia402.hpp"
 
 #include <array>
 #include <cstddef>

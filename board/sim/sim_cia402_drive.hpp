@@ -1,6 +1,6 @@
 #pragma once
 // Simulated CiA 402 servo drives on the device end of a CAN bus (in-process or UDP): the
-// other side of firmware/canopen_master. Each drive has
+// other side of firmware/fieldbus/canopen_master. Each drive has
 //  - an NMT slave (boot-up message, pre-operational / operational / stopped, reset node and
 //    reset communication), a heartbeat producer;
 //  - an SDO server for expedited writes of the mode of operation (0x6060), aborting others;
@@ -15,8 +15,8 @@
 // stops following, so |target - actual| exceeds the following window and bit 13 is set).
 // step() is allocation-free; configuration (add, set_position_source) is start-up work.
 
-#include "common/can_bus.hpp"
-#include "common/cia402.hpp"
+#include "board/can_bus.hpp"
+#include "common/fieldbus/cia402.hpp"
 
 #include <array>
 #include <cstddef>

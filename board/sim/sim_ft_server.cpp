@@ -1,24 +1,13 @@
 #include "board/sim/sim_ft_server.hpp"
 
-#include <arpa/inet.h>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
 #include <limits>
-#include <netinet/in.h>
 #include <stdexcept>
-#include <string>
-#include <sys/socket.h>
-#include <unistd.h>
 
 namespace coweld::sim {
 
 namespace {
 constexpr double kTimeEpsilon = 1e-9;  // sample times are sums of inexact periods
-
-std::string errno_text(const char* what) {
-  return std::string("SimFtServer: ") + what + ": " + std::strerror(errno);
-}
 
 std::int32_t saturate(std::int64_t v) noexcept {
   if (v > std::numeric_limits<std::int32_t>::max()) return std::numeric_limits<std::int32_t>::max();
@@ -35,33 +24,13 @@ std::uint64_t splitmix64(std::uint64_t& state) noexcept {
 }
 }  // namespace
 
-SimFtServer::SimFtServer(const SimFtServerConfig& config) : config_(config) {
+SimFtServer::SimFtServer(board::Datagram& link, const SimFtServerConfig& config) : link_(link), config_(config) {
   if (!(config.counts_per_force > 0.0) || !(config.counts_per_torque > 0.0)) {
     throw std::runtime_error("SimFtServer: counts per force and per torque must be > 0");
   }
   period_ms_ = etherdaq::speed_data(config.rate_hz);
   if (period_ms_ == 0) throw std::runtime_error("SimFtServer: rate_hz must be > 0");
   rng_state_ = config.seed;
-
-  fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, IPPROTO_UDP);
-  if (fd_ < 0) throw std::runtime_error(errno_text("socket"));
-  // Loopback only, port 0: the kernel picks a free port, so parallel tests never clash.
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  addr.sin_port = 0;
-  socklen_t len = sizeof addr;
-  if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0 ||
-      ::getsockname(fd_, reinterpret_cast<sockaddr*>(&addr), &len) != 0) {
-    const std::string msg = errno_text("bind 127.0.0.1:0");
-    ::close(fd_);
-    throw std::runtime_error(msg);
-  }
-  port_ = ntohs(addr.sin_port);
-}
-
-SimFtServer::~SimFtServer() {
-  if (fd_ >= 0) ::close(fd_);
 }
 
 void SimFtServer::set_wrench(const Vec6& wrench) {
@@ -104,10 +73,10 @@ bool SimFtServer::draw_drop() {
 void SimFtServer::apply(const etherdaq::Request& request, double now) {
   using etherdaq::Command;
   switch (request.command) {
-    case Command::Stop:
+    case Command::kStop:
       streaming_ = false;
       break;
-    case Command::StartStreaming:
+    case Command::kStartStreaming:
       streaming_ = true;
       limited_ = request.data != etherdaq::kInfiniteSamples;
       remaining_ = request.data;
@@ -115,7 +84,7 @@ void SimFtServer::apply(const etherdaq::Request& request, double now) {
       k_ = 0;
       sequence_ = 0;
       break;
-    case Command::Bias:
+    case Command::kBias:
       if (request.data == etherdaq::kBiasOn) {
         biased_ = false;
         const auto c = counts_at(now);
@@ -128,14 +97,14 @@ void SimFtServer::apply(const etherdaq::Request& request, double now) {
         return;
       }
       break;
-    case Command::SetFilter:
+    case Command::kSetFilter:
       if (request.data > etherdaq::kMaxFilter) {
         ++counters_.bad_requests;
         return;
       }
       filter_ = request.data;
       break;
-    case Command::SetSpeed:
+    case Command::kSetSpeed:
       if (request.data == 0) {
         ++counters_.bad_requests;
         return;
@@ -173,10 +142,10 @@ void SimFtServer::emit(double t) {
     corrupt_pending_ = false;
     ++counters_.corrupted;
     switch (corruption_) {
-      case FtCorruption::Truncated: length = 20; break;
-      case FtCorruption::Oversized: length = etherdaq::kRecordSize + 4; break;
-      case FtCorruption::StatusFault: rec.status = 0x80000000u; break;
-      case FtCorruption::Saturated: rec.counts[0] = std::numeric_limits<std::int32_t>::max(); break;
+      case FtCorruption::kTruncated: length = 20; break;
+      case FtCorruption::kOversized: length = etherdaq::kRecordSize + 4; break;
+      case FtCorruption::kStatusFault: rec.status = 0x80000000u; break;
+      case FtCorruption::kSaturated: rec.counts[0] = std::numeric_limits<std::int32_t>::max(); break;
     }
   }
   std::array<std::uint8_t, etherdaq::kRecordSize + 4> bytes{};
@@ -187,20 +156,10 @@ void SimFtServer::emit(double t) {
   bytes[38] = 0xBE;
   bytes[39] = 0xEF;
 
-  sockaddr_in to{};
-  to.sin_family = AF_INET;
-  to.sin_addr.s_addr = client_addr_;
-  to.sin_port = client_port_;
-  for (;;) {
-    const ssize_t n = ::sendto(fd_, bytes.data(), length, MSG_DONTWAIT | MSG_NOSIGNAL,
-                               reinterpret_cast<const sockaddr*>(&to), sizeof to);
-    if (n < 0 && errno == EINTR) continue;
-    if (n == static_cast<ssize_t>(length)) {
-      ++counters_.sent;
-    } else {
-      ++counters_.send_errors;
-    }
-    return;
+  if (link_.send({bytes.data(), length}) == board::DatagramStatus::kOk) {
+    ++counters_.sent;
+  } else {
+    ++counters_.send_errors;
   }
 }
 
@@ -208,26 +167,21 @@ std::uint64_t SimFtServer::pump(double now) {
   // 1. Requests, in arrival order, all taking effect at `now`.
   std::array<std::uint8_t, 64> in{};
   for (;;) {
-    sockaddr_in from{};
-    socklen_t len = sizeof from;
-    const ssize_t n = ::recvfrom(fd_, in.data(), in.size(), MSG_DONTWAIT | MSG_TRUNC,
-                                 reinterpret_cast<sockaddr*>(&from), &len);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      break;  // EAGAIN, or an ICMP error for an earlier record: nothing more to read now
+    std::size_t size = 0;
+    const board::DatagramStatus st = link_.receive(in, size);
+    if (st == board::DatagramStatus::kEmpty || st == board::DatagramStatus::kNotOpen) break;
+    if (st == board::DatagramStatus::kRefused || st == board::DatagramStatus::kError) {
+      break;  // an ICMP error for an earlier record: nothing more to read now
     }
     etherdaq::Request request;
-    const auto size = static_cast<std::size_t>(n);
-    if (size > in.size() ||
+    if (st == board::DatagramStatus::kTruncated ||
         etherdaq::decode(std::span<const std::uint8_t>(in.data(), size), request) !=
-            etherdaq::DecodeStatus::Ok) {
+            etherdaq::DecodeStatus::kOk) {
       ++counters_.bad_requests;
       continue;
     }
-    // The sensor streams to whoever asked last.
+    // The sensor streams to its peer once it has asked for anything.
     have_client_ = true;
-    client_addr_ = from.sin_addr.s_addr;
-    client_port_ = from.sin_port;
     apply(request, now);
   }
 

@@ -1,8 +1,10 @@
 #pragma once
-// A simulated OptoForce / OnRobot HEX EtherDAQ sensor on loopback: a UDP socket on
-// 127.0.0.1 with an ephemeral port (read it back with port()) that obeys the EtherDAQ
-// requests (common/etherdaq_protocol.hpp) and streams one 36-byte record per sample to the
-// address that sent the last request, as the real sensor does.
+// A simulated OptoForce / OnRobot HEX EtherDAQ sensor behind a board::Datagram endpoint
+// (board/datagram.hpp) that the caller opens: an in-process pipe on the sim board
+// (board/sim/inproc_datagram.hpp), or an unconnected UDP socket bound on loopback in tests of
+// the real socket. It obeys the EtherDAQ requests (common/fieldbus/etherdaq_protocol.hpp) and
+// streams one 36-byte record per sample to its peer (an unconnected socket: whoever sent the
+// last request, as the real sensor does) once a request has arrived.
 //
 // No threads: pump(now) first applies the requests that arrived, then sends every record
 // whose sample time t0 + k / rate is <= now, so tests and the simulator drive it on a virtual
@@ -21,10 +23,11 @@
 //  - halt() / resume(): the sensor goes silent without a request (cable, power, switch); the
 //    records it would have sent consume sequence numbers, as a running sensor's would;
 //  - corrupt_next(kind): the next record is sent damaged (see FtCorruption).
-// Host/sim side: may allocate and throws std::runtime_error when the socket cannot be made.
+// Host/sim side: may allocate and throws std::runtime_error on a bad configuration.
 
-#include "common/etherdaq_protocol.hpp"
-#include "common/se3.hpp"
+#include "board/datagram.hpp"
+#include "common/fieldbus/etherdaq_protocol.hpp"
+#include "common/math/se3.hpp"
 
 #include <array>
 #include <cstdint>
@@ -40,10 +43,10 @@ struct SimFtServerConfig {
 };
 
 enum class FtCorruption : std::uint8_t {
-  Truncated,    // only the first 20 bytes are sent
-  Oversized,    // 4 stray bytes appended (40 bytes)
-  StatusFault,  // status word 0x80000000 (sensor fault), payload intact
-  Saturated,    // Fx counts at INT32_MAX (an implausible value, for range checks)
+  kTruncated,    // only the first 20 bytes are sent
+  kOversized,    // 4 stray bytes appended (40 bytes)
+  kStatusFault,  // status word 0x80000000 (sensor fault), payload intact
+  kSaturated,    // Fx counts at INT32_MAX (an implausible value, for range checks)
 };
 
 class SimFtServer {
@@ -60,13 +63,14 @@ class SimFtServer {
     std::uint64_t send_errors = 0;
   };
 
-  explicit SimFtServer(const SimFtServerConfig& config = {});
-  ~SimFtServer();
+  /// `link` (open, and connected where it is a socket) outlives the server.
+  explicit SimFtServer(board::Datagram& link, const SimFtServerConfig& config = {});
+  ~SimFtServer() = default;
   SimFtServer(const SimFtServer&) = delete;
   SimFtServer& operator=(const SimFtServer&) = delete;
 
-  /// The ephemeral UDP port on 127.0.0.1 the sensor listens on.
-  std::uint16_t port() const noexcept { return port_; }
+  /// The local port of the sensor's endpoint (a socket's ephemeral port).
+  std::uint16_t port() const noexcept { return link_.local_port(); }
 
   /// Constant true wrench [N, N m] (replaces a source).
   void set_wrench(const Vec6& wrench);
@@ -98,16 +102,13 @@ class SimFtServer {
   void emit(double t);
   bool draw_drop();
 
-  int fd_ = -1;
-  std::uint16_t port_ = 0;
+  board::Datagram& link_;
   SimFtServerConfig config_;
 
   Vec6 wrench_ = Vec6::Zero();
   WrenchSource source_;
 
   bool have_client_ = false;
-  std::uint32_t client_addr_ = 0;  // network order, as in sockaddr_in
-  std::uint16_t client_port_ = 0;  // network order
 
   bool streaming_ = false;
   bool halted_ = false;
@@ -125,7 +126,7 @@ class SimFtServer {
   double drop_probability_ = 0.0;
   std::uint64_t rng_state_ = 0;
   bool corrupt_pending_ = false;
-  FtCorruption corruption_ = FtCorruption::Truncated;
+  FtCorruption corruption_ = FtCorruption::kTruncated;
 
   Counters counters_{};
 };

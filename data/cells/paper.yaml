@@ -4,8 +4,8 @@
 # saddle seam between them.
 #
 # The paper gives the workpiece, the controller gains and the optimal initial position it found
-# ([0.5, -0.75, 0.404] m) but no base poses: the layout below is our reconstruction (SPEC
-# section 1). Values marked ASSUMED are our choices where the paper is silent.
+# ([0.5, -0.75, 0.404] m) but no base poses: the layout below is our reconstruction, not the
+# paper's. Values marked ASSUMED are our choices where the paper is silent.
 #
 # Units: SI (m, rad, s, N, kg) unless the key says otherwise (_deg: degrees, _mm_s: mm/s, ...).
 # Frames: world w = base of robot1 (the paper's convention, see world_frame); object frame o at
@@ -27,9 +27,9 @@ robots:
     base: {position: [0.0, 0.0, 0.0], rpy_deg: [0, 0, 0]}
     # Ready pose: forearm horizontal, flange pointing down; well inside every joint range.
     home_deg: [0, 0, 0, 0, 90, 0]
-    # Gripper: 0.15 m from the flange along its z axis (SPEC section 1), TCP between the jaws.
+    # Gripper: 0.15 m from the flange along its z axis (ASSUMED), TCP between the jaws.
     tool: {position: [0.0, 0.0, 0.15], rpy_deg: [0, 0, 0]}
-    # Robot1 grips the free end face of Ra on the -x side (SPEC: "robot1 on Ra's -x end face").
+    # Robot1 grips the free end face of Ra on the -x side (grasp end "-" below).
     # Quote "+" and "-": a bare - starts a YAML list.
     grasp: {pipe: a, end: "-", roll_deg: 0}
 
@@ -56,7 +56,7 @@ robots:
     tool: {position: [0.0, 0.0, 0.30], rpy_deg: [0, 0, 0]}
 
 # The two pipes of the paper's Section 5.1. Radii are outer radii; Rb stands on Ra. See
-# common/workpiece.hpp for the geometry and the simplification behind the mass properties.
+# common/model/workpiece.hpp for the geometry and the simplification behind the mass properties.
 workpiece:
   pipe_a: {radius: 0.051, length: 0.12}    # Ra, the lower pipe
   pipe_b: {radius: 0.0445, length: 0.08}   # Rb, the upper pipe
@@ -79,7 +79,7 @@ process:
   # the dense trajectory fails even there. min-rotation: 46 of 216, and the GA finds a plan.
   orientation: min-rotation
   position_mode: origin-fixed    # the paper's Eq. 5 (x = y = z = 0 in the object trajectory)
-  time_law: constant-travel-speed  # SPEC default; the paper's law is uniform-theta
+  time_law: constant-travel-speed  # the code's default; the paper's law is uniform-theta
   max_travel_acceleration_mm_s2: 20   # smooth start and stop (ASSUMED; reaches 5 mm/s in 0.25 s)
   max_travel_jerk_mm_s3: 200
   segments_deg: [[0, 360]]       # one full turn; split into segments if a full turn collides
@@ -95,7 +95,7 @@ planner:
     crossover: 0.8
     mutation: 0.1
     seed: 1
-  # Box for the initial position p of frame o in w (SPEC section 3): it contains the paper's
+  # Box for the initial position p of frame o in w (paper Section 3.2): it contains the paper's
   # optimum [0.5, -0.75, 0.404] m, between the two transfer robots and in front of robot3.
   search_box:
     min: [0.3, -1.0, 0.2]
@@ -114,7 +114,8 @@ planner:
   singularity_margin_deg: 5
   controller_period: 0.005       # 5 ms, the paper's cycle (Section 5.2)
 
-# Symmetric adaptive variable impedance (paper Section 4, SPEC section 5), the paper's gains.
+# Symmetric adaptive variable impedance (paper Section 4; common/control/impedance.hpp), the
+# paper's gains.
 # Rotational axes have M = B = 0: not compliant.
 control:
   controller: adaptive           # adaptive | constant (sigma = 0) | none (position control)
@@ -129,13 +130,14 @@ control:
   # disturbance, sensor noise, small model errors) into a drift; measured here, 30 mm within
   # 60 s up to the correction limit, 36 mm with adaptation, which integrates it twice. A spring
   # back to the plan with no adaptation bounds the yield to force / K: 7.9 mm max for the 7 N
-  # disturbance with K = 2000 N/m (see common/cell_model.hpp, ControlSettings::K).
+  # disturbance with K = 2000 N/m (see common/model/cell_model.hpp, ControlSettings::K).
   sigma_outer: 0
   K: [2000, 2000, 2000, 0, 0, 0]
   lambda: 0.005
   desired_internal_wrench: [0, 0, 15, 0, 0, 0]  # 15 N squeeze along z (paper Section 5.1)
   internal_ramp_time: 1.0        # grasp: ramp from 0 to 15 N in 1 s (ASSUMED)
-  # Second scenario of SPEC section 6 (15 N +- 5 N at 0.2 Hz): set amplitude to [0,0,5,0,0,0].
+  # The second reference case (15 N +- 5 N at 0.2 Hz, common/control/internal_force_profile.hpp):
+  # set amplitude to [0,0,5,0,0,0].
   internal_wave: {amplitude: [0, 0, 0, 0, 0, 0], frequency: 0.2}
   # Calibration value (not the plant's truth): the grasp stiffness the controller assumes,
   # per TCP axis [kx ky kz] N/m, [krx kry krz] N m/rad. With it the welding robot follows the
@@ -146,10 +148,10 @@ control:
   # it. Leave it out to follow T_mr (the paper's scheme).
   grasp_stiffness: [5.0e3, 5.0e3, 5.0e3, 50, 50, 50]
 
-# The simulated cell (board/sim), SPEC section 6.
+# The simulated cell (board/sim/cell_plant.hpp).
 sim:
   time_step: 0.001               # 1 kHz plant, the F/T sensors' rate
-  # Gripper + sensor + pipe compliance between flange and pipe. 5e3 N/m is SPEC's default;
+  # Gripper + sensor + pipe compliance between flange and pipe. 5e3 N/m is the code's default;
   # the rest are ASSUMED (damping near critical for the 0.18 kg workpiece on two grasps).
   grasp:
     stiffness: 5.0e3             # N/m
@@ -164,7 +166,7 @@ sim:
     bias: [0.3, -0.2, 0.4, 0.005, -0.005, 0.0]  # N and N m
   encoder_resolution_deg: 0.000343  # 20-bit per joint revolution (360 / 2^20), ASSUMED
   servo: {bandwidth: 20, damping: 0.9}   # Hz and damping ratio of each joint's servo (ASSUMED)
-  # What the controller does not know: robot2's base is off by 2 mm and 0.2 deg (SPEC).
+  # What the controller does not know: robot2's base is off by 2 mm and 0.2 deg (ASSUMED).
   base_errors:
     - {robot: robot2, position: [0.002, 0.0, 0.0], rpy_deg: [0, 0, 0.2]}
   # External force on the object along x and y (paper Fig. 9: a step and a slowly varying

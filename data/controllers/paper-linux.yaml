@@ -1,18 +1,23 @@
 # An example configuration for a real controller board (PREEMPT_RT Linux) running the paper
 # cell: tools/flash installs it as /etc/coweld/controller.yaml and the service starts
 # `coweld-fw --board linux --config /etc/coweld/controller.yaml`. Every key is documented in
-# firmware/fw_config.hpp. Adapt the node ids, encoder scaling and addresses to the hardware:
+# firmware/app/fw_config.hpp. Adapt the node ids, encoder scaling and addresses to the hardware:
 # the values below are placeholders for a typical wiring, not measured.
 format: coweld-fw/1
 name: paper-linux
-period: 0.004                 # s: 250 Hz; worst-case bus load 36.7 % at 1 Mbit/s (coweld busload)
+# s: 200 Hz, the paper's 5 ms cycle and the cells' planner.controller_period (a job must be
+# planned at this period: coweld plan CELL --controller THIS_FILE). Worst-case bus load 29.5 %
+# per robot bus at 1 Mbit/s (coweld busload; common/fieldbus/can_bus_load.cpp): SYNC 55 bits +
+# 6 x (RPDO 115 + TPDO 115) = 1435 bits per cycle, plus 6 heartbeats of 65 bits every 0.05 s
+# (heartbeat_timeout / 4) = 7800 bit/s; (1435 + 7800 x 0.005) / 1e6 = 1.474 ms per 5 ms = 29.48 %.
+period: 0.005
 overrun_limit: 3
 lcm_url: udpm://239.255.76.67:7667?ttl=0      # the cell network, not routed
 # The host's Ed25519 public key, installed with the config (tools/flash --key host.pub). The
 # controller refuses to start without it: every job and motion command must be signed.
 host_public_key_file: host.pub
 job_capacity_mb: 32
-telemetry_decimation: 10      # 25 Hz telemetry
+telemetry_decimation: 10      # 20 Hz telemetry
 rt: {priority: 80, cpu: 1, lock_memory: true}  # CPU 1 isolated (isolcpus=1 nohz_full=1)
 bus_load_limit: 0.8
 safety: {speed_factor: 1.0, following_window: 0.02, position_margin: 0.0,
@@ -62,8 +67,8 @@ io:
   node: 32
   output_bytes: 2               # 16 outputs: RPDO1 = 0x6200 sub 1..2
   input_bytes: 2                # 16 inputs:  TPDO1 = 0x6000 sub 1..2
-  heartbeat_timeout_cycles: 50  # 0.2 s at 4 ms
-  input_timeout_cycles: 25      # 0.1 s without the inputs -> E-stop
+  heartbeat_timeout_cycles: 40  # 0.2 s at 5 ms
+  input_timeout_cycles: 20      # 0.1 s without the inputs -> E-stop
   heartbeat_producer_ms: 50     # the module's heartbeat, four per timeout
   tpdo_event_timer_ms: 20       # the inputs at least every 20 ms, and on every change
   outputs:                      # bit 0..15 = DO1..DO16

@@ -1,6 +1,6 @@
 # The simulated controller board for the paper cell (data/cells/paper.yaml): what
 # `coweld-fw --board sim --config paper-sim.yaml` reads at start-up. Every key is documented in
-# firmware/fw_config.hpp. Units SI.
+# firmware/app/fw_config.hpp. Units SI.
 #
 # The simulated board builds the cell named under sim: its plant, its calibration errors and its
 # disturbance; the robots below must be that cell's robots, same names and models, same order.
@@ -10,7 +10,7 @@ period: 0.005                 # s: 200 Hz, the paper's control rate
 overrun_limit: 3              # overruns in a row -> E-stop
 lcm_url: memq://              # in-process LCM: host and controller in one program
 # No host key here: add host_public_key (64 hex chars) or host_public_key_file to accept the
-# jobs a particular host signs (DESIGN "Trust"); without one no signed job verifies.
+# jobs a particular host signs (common/link/signing.hpp); without one no signed job verifies.
 job_capacity_mb: 32           # each of the two job buffers (active and staging)
 telemetry_decimation: 10      # 20 Hz telemetry
 rt: {priority: 80, cpu: -1, lock_memory: false}   # a simulation need not pin or lock

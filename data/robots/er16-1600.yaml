@@ -7,7 +7,7 @@
 #   "An analytical solution of the inverse kinematics problem of industrial serial manipulators
 #   with an ortho-parallel basis and a spherical wrist", Austrian Robotics Workshop 2014.
 #   Check: at q = 0 the flange is at (a1 + c3 + c4, 0, c1 + c2 - a2) = (1.005, 0, 1.222) m.
-#   An independent modified-DH form of the same arm is in SPEC section 1.
+#   An independent modified-DH form of the same arm is in tests/support/test_robots.hpp.
 # - Joint speeds: ESTUN publishes no speed figures for the ER16-1600. These are the figures of
 #   ESTUN's iER12-1510 data sheet (a robot of the same size class), used as a stand-in.
 # - Joint accelerations: no public figure either. ASSUMED conservative values, well below the
@@ -42,7 +42,7 @@ flange: {position: [0, 0, 0], rpy_deg: [0, 0, 0]}
 tool: {position: [0, 0, 0], rpy_deg: [0, 0, 0]}
 
 # Rough collision capsules (segment p0-p1 swept by a sphere of `radius`), in the link frames of
-# common/robot_model.hpp: 0 base, 1 after J1 (base origin), 2 at the J2 axis (z along the upper
+# common/model/robot_model.hpp: 0 base, 1 after J1 (base origin), 2 at the J2 axis (z along the upper
 # arm), 3 at the J3 axis (z along the forearm, wrist centre at (a2, 0, c3)), 4 wrist centre
 # after J4, 5 wrist centre after J5, 6 OPW flange. Sized from the data-sheet outline with a few
 # centimetres of margin: they should cover the arm, not hug it.

@@ -33,7 +33,7 @@ joints:
 flange: {position: [0, 0, 0], rpy_deg: [0, 0, 0]}
 tool: {position: [0, 0, 0], rpy_deg: [0, 0, 0]}
 
-# Rough collision capsules in the link frames of common/robot_model.hpp (see er16-1600.yaml),
+# Rough collision capsules in the link frames of common/model/robot_model.hpp (see er16-1600.yaml),
 # sized from the data-sheet outline with a few centimetres of margin.
 capsules:
   - {link: 0, p0: [0, 0, 0.11], p1: [0, 0, 0.16], radius: 0.11}         # base housing (stays above z = 0)

@@ -1,6 +1,6 @@
 #include "host/calib/base_calibration.hpp"
 
-#include "firmware/object_pose_estimate.hpp"
+#include "common/control/object_pose_estimate.hpp"
 
 #include <Eigen/SVD>
 

@@ -7,7 +7,7 @@
 //   C * M_k = O_k * G     for every sample k,
 // with M_k = T_w_tcp(measured joints, calibrated base) * grasp deflection (the robot's own
 // wrist wrench over the grasp stiffness), O_k = the object's pose from the reference robot
-// (firmware/object_pose_estimate.hpp), G = the grip in the object (unknown: a gripper closes
+// (common/control/object_pose_estimate.hpp), G = the grip in the object (unknown: a gripper closes
 // where it is). The real base is then base * E with E = base^-1 C base.
 //
 // Rotation (Park-Martin AX = XB): for sample pairs, A = O_i O_j^T = C (M_i M_j^T) C^T, so the
@@ -19,7 +19,7 @@
 // Why it matters: 15 N of internal force read through a base 0.2 deg off is 0.05 N sideways
 // that no force law can see (`coweld sim --breakdown`, row base-rotation).
 
-#include "common/se3.hpp"
+#include "common/math/se3.hpp"
 
 #include <cstddef>
 #include <span>

@@ -1,6 +1,6 @@
 #include "host/calib/chain_record.hpp"
 
-#include "common/opw_kinematics.hpp"
+#include "common/math/opw_kinematics.hpp"
 
 #include <stdexcept>
 #include <string>

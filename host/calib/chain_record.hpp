@@ -4,7 +4,7 @@
 // run on a real or simulated controller (the link's telemetry) or from `coweld sim`'s series;
 // and the samples base_calibration.hpp takes, once the grasp has settled.
 
-#include "firmware/control_pipeline.hpp"
+#include "common/control/control_pipeline.hpp"
 #include "host/calib/base_calibration.hpp"
 #include "host/link/run_report.hpp"
 #include "host/sim/sim_runner.hpp"

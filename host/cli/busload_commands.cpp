@@ -1,7 +1,7 @@
 #include "host/cli/busload_commands.hpp"
 
-#include "common/can_bus_load.hpp"
-#include "firmware/fw_config.hpp"
+#include "common/fieldbus/can_bus_load.hpp"
+#include "firmware/app/fw_config.hpp"
 #include "host/cli/cli_util.hpp"
 
 #include <nlohmann/json.hpp>
@@ -40,7 +40,7 @@ bool run_busload(const BusloadOptions& o, std::ostream& out) {
   }
   fw::FwConfig config;
   try {
-    config = fw::read_fw_config_without_load_check(o.config);
+    config = fw::read_fw_config_for_host(o.config);
   } catch (const std::runtime_error& e) {
     throw UsageError(std::string("--config: ") + e.what());
   }
@@ -103,6 +103,19 @@ bool run_busload(const BusloadOptions& o, std::ostream& out) {
         << ms(b.shortest_period) << "\n";
   }
   return all_ok;
+}
+
+ControllerSummary read_controller_summary(const std::string& file) {
+  const fw::FwConfig config = fw::read_fw_config_for_host(file);
+  ControllerSummary s;
+  s.file = config.file.string();
+  s.name = config.name;
+  s.period = config.period;
+  for (const auto& r : config.robots) {
+    s.robot_names.push_back(r.name);
+    s.robot_models.push_back(r.model.name);
+  }
+  return s;
 }
 
 void add_busload_commands(CLI::App& app) {

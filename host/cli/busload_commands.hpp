@@ -1,6 +1,6 @@
 #pragma once
 // `coweld busload --config FILE [--period S] [--json]`: the worst-case CAN load of every robot's
-// bus in a controller configuration (firmware/fw_config.hpp, common/can_bus_load.hpp), the
+// bus in a controller configuration (firmware/app/fw_config.hpp, common/fieldbus/can_bus_load.hpp), the
 // same check coweld-fw makes at start-up, printed instead of refused. Exit 1 when a bus is over
 // the configured bus_load_limit, 2 for a bad file or argument.
 #include <CLI/CLI.hpp>
@@ -8,6 +8,7 @@
 #include <optional>
 #include <ostream>
 #include <string>
+#include <vector>
 
 namespace coweld::cli {
 
@@ -22,5 +23,20 @@ struct BusloadOptions {
 bool run_busload(const BusloadOptions& options, std::ostream& out);
 
 void add_busload_commands(CLI::App& app);
+
+/// A controller configuration as `coweld plan --controller FILE` uses it, read by the
+/// firmware's own reader (fw::read_fw_config_for_host: every check but the bus
+/// load, which is the board's business, and without opening the key file the controller
+/// holds). Here because host/ reaches firmware/ only through
+/// this file and host/demo (tools/check-layers). Throws what the reader throws
+/// (std::runtime_error "file:line:col: key: what").
+struct ControllerSummary {
+  std::string file;
+  std::string name;
+  double period = 0.0;                    // s
+  std::vector<std::string> robot_names;   // in the configuration's order
+  std::vector<std::string> robot_models;  // the robot files' model names, same order
+};
+ControllerSummary read_controller_summary(const std::string& file);
 
 }  // namespace coweld::cli

@@ -1,9 +1,9 @@
 #include "host/cli/calibrate_commands.hpp"
 
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
-#include "common/job_format.hpp"
-#include "common/rpy_angles.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
+#include "host/job/job_codec.hpp"
+#include "common/math/rpy_angles.hpp"
 #include "host/calib/base_calibration.hpp"
 #include "host/calib/chain_record.hpp"
 #include "host/cli/cli_util.hpp"
@@ -42,7 +42,7 @@ void run(const CalibrateOpts& o) {
   if (job.control.grasp_stiffness.isZero(0.0)) {
     throw std::runtime_error(o.job + ": the job has no grasp stiffness (cell key control.grasp_stiffness, job format 2)");
   }
-  const PipelineConfig cfg = sim::pipeline_config(cell, job, sim::Controller::adaptive);
+  const PipelineConfig cfg = sim::pipeline_config(cell, job, sim::Controller::kAdaptive);
   int reference = -1;
   std::vector<int> others;
   for (int i = 0; i < cfg.robot_count; ++i) {

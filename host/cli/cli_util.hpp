@@ -1,7 +1,7 @@
 #pragma once
 // Small helpers shared by the CLI command groups: number formatting and argument checks.
 
-#include "common/se3.hpp"
+#include "common/math/se3.hpp"
 
 #include <nlohmann/json.hpp>
 

@@ -1,8 +1,8 @@
 #include "host/cli/kin_commands.hpp"
 
-#include "common/data_paths.hpp"
-#include "common/opw_kinematics.hpp"
-#include "common/robot_file.hpp"
+#include "common/files/data_paths.hpp"
+#include "common/math/opw_kinematics.hpp"
+#include "common/files/robot_file.hpp"
 #include "host/cli/cli_util.hpp"
 
 #include <cmath>

@@ -1,9 +1,9 @@
 #include "host/cli/link_commands.hpp"
 
-#include "common/job_format.hpp"
-#include "common/link_protocol.hpp"
-#include "common/signing.hpp"
-#include "firmware/state_machine.hpp"
+#include "common/job/job_view.hpp"
+#include "common/link/link_protocol.hpp"
+#include "common/link/signing.hpp"
+#include "common/link/cell_state.hpp"
 #include "host/cli/cli_util.hpp"
 #include "host/demo/demo_runner.hpp"
 #include "host/link/command_sender.hpp"
@@ -154,7 +154,7 @@ int upload(const UploadOpts& o) {
               << fixed(r.seconds, 3) << " s; the controller loads it (state JobLoaded) unless it is busy\n";
   } else {
     // The uploader's reason names --resume itself when the controller lost the upload.
-    std::cout << (r.outcome == link::UploadOutcome::rejected ? "rejected: " : "no answer: ") << r.reason;
+    std::cout << (r.outcome == link::UploadOutcome::kRejected ? "rejected: " : "no answer: ") << r.reason;
     if (r.reason.find("--resume") == std::string::npos) std::cout << " (resume with --resume " << r.upload_id << ")";
     std::cout << "\n";
   }
@@ -168,19 +168,19 @@ struct CommandOpts {
   bool wait = false;
 };
 
-int command(fw::CommandKind kind, const CommandOpts& o) {
+int command(CommandKind kind, const CommandOpts& o) {
   std::optional<SecretKey> sk;
   std::uint64_t sequence = 0;
   if (!o.key.empty()) {
     sk = read_secret_key_file(o.key);
     sequence = link::SequenceFile(link::SequenceFile::beside(o.key)).next();
-  } else if (kind != fw::CommandKind::stop && kind != fw::CommandKind::estop) {
-    throw UsageError(std::string(fw::to_string(kind)) + " must be signed: --key SECRET_KEY_FILE");
+  } else if (kind != CommandKind::kStop && kind != CommandKind::kEstop) {
+    throw UsageError(std::string(coweld::to_string(kind)) + " must be signed: --key SECRET_KEY_FILE");
   }
   auto l = open_lcm(o.url);
   link::CommandSender sender(*l, sk);
   sender.send(kind, sequence);
-  std::cout << "sent " << fw::to_string(kind) << (sk ? " (signed, sequence " + std::to_string(sequence) + ")" : " (unsigned)")
+  std::cout << "sent " << coweld::to_string(kind) << (sk ? " (signed, sequence " + std::to_string(sequence) + ")" : " (unsigned)")
             << "\n";
   if (o.wait) {
     const auto s = wait_status(*l, 2.0);
@@ -344,16 +344,16 @@ void add_link_commands(CLI::App& app) {
     if (upload(*uo) != 0) throw std::runtime_error("upload failed");
   });
 
-  const std::pair<const char*, fw::CommandKind> cmds[] = {
-      {"start", fw::CommandKind::start}, {"pause", fw::CommandKind::pause}, {"resume", fw::CommandKind::resume},
-      {"stop", fw::CommandKind::stop},   {"reset", fw::CommandKind::reset}, {"estop", fw::CommandKind::estop}};
+  const std::pair<const char*, CommandKind> cmds[] = {
+      {"start", CommandKind::kStart}, {"pause", CommandKind::kPause}, {"resume", CommandKind::kResume},
+      {"stop", CommandKind::kStop},   {"reset", CommandKind::kReset}, {"estop", CommandKind::kEstop}};
   for (const auto& [name, kind] : cmds) {
     auto* c = app.add_subcommand(name, std::string("Send the ") + name + " command (signed; stop and estop also unsigned)");
     auto co = std::make_shared<CommandOpts>();
     c->add_option("--key", co->key, "Host secret key file");
     c->add_option("--lcm-url", co->url, "LCM URL")->capture_default_str();
     c->add_flag("--wait", co->wait, "Print the controller's status afterwards");
-    const fw::CommandKind k = kind;
+    const CommandKind k = kind;
     c->callback([co, k] { command(k, *co); });
   }
 

@@ -1,8 +1,9 @@
 #include "host/cli/plan_commands.hpp"
 
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
-#include "common/job_format.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
+#include "host/job/job_codec.hpp"
+#include "host/cli/busload_commands.hpp"
 #include "host/cli/cli_util.hpp"
 #include "host/cli/map_commands.hpp"
 #include "host/cli/progress.hpp"
@@ -40,7 +41,51 @@ struct PlanOpts {
   double search_clearance = 0.02;
   bool reachability_filter = false;
   double reachability_resolution = 0.05;
+  std::string controller;    // --controller FILE: plan at its period, check its robots
 };
+
+std::string seconds(double s) {
+  std::ostringstream o;
+  o << s;  // 6 significant digits: 0.005
+  return o.str();
+}
+
+// --controller: the job's period must be the controller's (CellController::admit refuses any
+// other), so the controller's configuration, read by the firmware's own reader, gives it
+// instead of the cell's planner.controller_period; and its robots must be the cell's (names
+// and models, in order), or the controller refuses the job too. Returns where the period came
+// from, for the output.
+std::string apply_controller(const std::string& file, const std::filesystem::path& cell_path, CellModel& cell) {
+  ControllerSummary ctl;
+  try {
+    ctl = read_controller_summary(file);
+  } catch (const std::runtime_error& e) {
+    throw UsageError(std::string("--controller: ") + e.what());
+  }
+  auto list = [](const std::vector<std::string>& names, const std::vector<std::string>& models) {
+    std::string s;
+    for (std::size_t i = 0; i < names.size(); ++i) s += (i ? ", " : "") + names[i] + " (" + models[i] + ")";
+    return s;
+  };
+  std::vector<std::string> names, models;
+  for (const auto& r : cell.robots) {
+    names.push_back(r.name);
+    models.push_back(r.model.name);
+  }
+  if (names != ctl.robot_names || models != ctl.robot_models) {
+    throw UsageError("--controller: the controller " + ctl.file + " has " + std::to_string(ctl.robot_names.size()) +
+                     " robots, " + list(ctl.robot_names, ctl.robot_models) + ", but the cell " + cell_path.string() +
+                     " has " + std::to_string(names.size()) + ", " + list(names, models) +
+                     " (the controller refuses a job unless the names and models match in order)");
+  }
+  if (std::abs(ctl.period - cell.planner.controller_period) > 1e-9) {
+    std::cerr << "note: planning at " << seconds(ctl.period) << " s from " << ctl.file << " (the cell "
+              << cell_path.string() << " says planner.controller_period: " << seconds(cell.planner.controller_period)
+              << " s)\n";
+  }
+  cell.planner.controller_period = ctl.period;
+  return ctl.file;
+}
 
 std::array<std::uint8_t, kJobDigestSize> file_digest(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
@@ -83,7 +128,10 @@ nlohmann::json moves_json(const plan::PlanReport& rep) {
 void run_plan(const PlanOpts& o) {
   if (sodium_init() < 0) throw std::runtime_error("libsodium failed to initialise");
   const auto cell_path = resolve_cell_file(o.cell);
-  const CellModel cell = load_cell_file(cell_path);
+  CellModel cell = load_cell_file(cell_path);
+  const std::string period_from = o.controller.empty()
+                                      ? cell_path.string() + " planner.controller_period"
+                                      : apply_controller(o.controller, cell_path, cell);
   plan::PlanOptions po;
   if (o.seed_given) po.seed = o.seed;
   po.grid = o.grid;
@@ -165,6 +213,8 @@ void run_plan(const PlanOpts& o) {
                               {"duration_s", rep.duration},
                               {"weld_duration_s", rep.weld_duration},
                               {"speed_stretch", rep.speed_stretch},
+                              {"period_s", job.header.period},
+                              {"period_from", period_from},
                               {"phases", phases},
                               {"moves", moves_json(rep)},
                               {"check", check ? check_json(*check) : nlohmann::json(nullptr)},
@@ -173,6 +223,7 @@ void run_plan(const PlanOpts& o) {
     return;
   }
   std::cout << "cell          " << cell.name << " (" << cell_path.string() << ")\n"
+            << "period        " << seconds(job.header.period) << " s (from " << period_from << ")\n"
             << "initial pos.  " << fixed(rep.initial_position.x(), 4) << " " << fixed(rep.initial_position.y(), 4)
             << " " << fixed(rep.initial_position.z(), 4) << " m  (frame o in w)\n"
             << "objective     " << rep.objective << "  (DATBDMM " << rep.datbdmm << " m^2, FM " << rep.fm
@@ -255,7 +306,7 @@ void run_dump(const std::string& path, const std::string& csv) {
   out << ",torch_x,torch_y,torch_z\n";
   std::size_t welder = job.robots.size();
   for (std::size_t r = 0; r < job.robots.size(); ++r)
-    if (job.robots[r].role == JobRole::welding) {
+    if (job.robots[r].role == JobRole::kWelding) {
       welder = r;
       break;
     }
@@ -299,6 +350,10 @@ void add_plan_commands(CLI::App& app) {
       ->check(CLI::Range(0.0, 0.5));
   plan->add_option("--check-every", po->check_every, "Collision-check every Nth sample (and the last; default 1)")
       ->check(CLI::PositiveNumber);
+  plan->add_option("--controller", po->controller,
+                   "Controller configuration (coweld-fw/1) the job is for: plan at its period instead of the cell's "
+                   "planner.controller_period, and check its robots against the cell's")
+      ->check(CLI::ExistingFile);
   plan->callback([po] { run_plan(*po); });
 
   auto path = std::make_shared<std::string>();

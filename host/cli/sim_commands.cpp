@@ -1,8 +1,8 @@
 #include "host/cli/sim_commands.hpp"
 
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
-#include "common/job_format.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
+#include "host/job/job_codec.hpp"
 #include "host/cli/cli_util.hpp"
 #include "host/sim/error_breakdown.hpp"
 #include "host/sim/plant_unknowns.hpp"

@@ -1,13 +1,13 @@
 #include "host/demo/demo_runner.hpp"
 
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
-#include "common/job_format.hpp"
-#include "common/link_protocol.hpp"
-#include "common/signing.hpp"
-#include "firmware/comms_thread.hpp"
-#include "firmware/fw_config.hpp"
-#include "firmware/fw_runtime.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
+#include "host/job/job_codec.hpp"
+#include "common/link/link_protocol.hpp"
+#include "common/link/signing.hpp"
+#include "firmware/link/comms_thread.hpp"
+#include "firmware/app/fw_config.hpp"
+#include "firmware/app/fw_runtime.hpp"
 #include "host/link/command_sender.hpp"
 #include "host/link/log_recorder.hpp"
 #include "host/link/private_netns.hpp"
@@ -36,7 +36,7 @@ struct StatusWatch {
     last = *s;
     seen = true;
   }
-  fw::State state() const { return static_cast<fw::State>(last.state); }
+  State state() const { return static_cast<State>(last.state); }
 };
 
 }  // namespace
@@ -83,7 +83,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   config.host_public_key = keys.public_key;
   config.lcm_url = res.lcm_url;
   fw::RuntimeOptions ro;
-  ro.board = fw::BoardKind::sim;
+  ro.board = fw::BoardKind::kSim;
   ro.sim_speed = o.sim_speed;
   fw::FwRuntime rt(config, ro);
   fw::CommsOptions co;
@@ -113,7 +113,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
       if (since(t0) > seconds) throw std::runtime_error(std::string("demo: timed out waiting for ") + what);
     }
   };
-  wait_for([&] { return watch.seen && watch.state() == fw::State::idle; }, 30.0, "the controller to boot (Idle)");
+  wait_for([&] { return watch.seen && watch.state() == State::kIdle; }, 30.0, "the controller to boot (Idle)");
 
   // 4. Upload the signed job in acknowledged chunks.
   std::uint64_t seq = 0;
@@ -124,21 +124,21 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   if (!res.upload.accepted()) throw std::runtime_error("demo: upload not accepted: " + res.upload.reason);
   progress << "demo: uploaded " << res.upload.bytes << " bytes in " << res.upload.chunk_count << " chunks ("
            << res.upload.resends << " resent) in " << std::setprecision(3) << res.upload.seconds << " s" << std::endl;
-  wait_for([&] { return watch.state() == fw::State::job_loaded; }, 10.0, "the job to load");
+  wait_for([&] { return watch.state() == State::kJobLoaded; }, 10.0, "the job to load");
 
   // 5. Start and weld.
   link::CommandSender sender(host, keys.secret_key);
-  sender.send(fw::CommandKind::start, ++seq);
+  sender.send(CommandKind::kStart, ++seq);
   double next_print = 0.0;
   wait_for(
       [&] {
-        const fw::State s = watch.state();
+        const State s = watch.state();
         if (since(t_run) >= next_print) {
-          progress << "demo: " << std::left << std::setw(9) << fw::to_string(s) << std::right << " job time "
+          progress << "demo: " << std::left << std::setw(9) << coweld::to_string(s) << std::right << " job time "
                    << std::setprecision(1) << watch.last.job_time << " / " << watch.last.job_duration << " s" << std::endl;
           next_print += 2.0;
         }
-        return s == fw::State::done || s == fw::State::fault || s == fw::State::estop;
+        return s == State::kDone || s == State::kFault || s == State::kEstop;
       },
       o.timeout, "the job to finish");
   // Let the last telemetry and status arrive, then shut the controller down.
@@ -154,8 +154,8 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   res.metrics = link::run_metrics(log, names);
   res.files = link::write_run_report(log, res.metrics, o.out);
   res.files.insert(res.files.begin(), res.log);
-  if (watch.state() != fw::State::done) {
-    throw std::runtime_error("demo: the job ended in " + std::string(fw::to_string(watch.state())) + ": " +
+  if (watch.state() != State::kDone) {
+    throw std::runtime_error("demo: the job ended in " + std::string(coweld::to_string(watch.state())) + ": " +
                              watch.last.fault_text + " (log and plots in " + o.out.string() + ")");
   }
   return res;

@@ -1,6 +1,6 @@
 #include "host/link/command_sender.hpp"
 
-#include "common/link_protocol.hpp"
+#include "common/link/link_protocol.hpp"
 #include "host/link/signed_messages.hpp"
 
 #include <lcm/lcm-cpp.hpp>
@@ -15,11 +15,11 @@ CommandSender::CommandSender(lcm::LCM& lcm, std::optional<SecretKey> key)
   if (!lcm_->good()) throw std::runtime_error("command: the LCM instance is not usable");
 }
 
-void CommandSender::send(fw::CommandKind kind, std::uint64_t sequence, std::uint64_t upload_id) {
+void CommandSender::send(CommandKind kind, std::uint64_t sequence, std::uint64_t upload_id) {
   const coweld_lcm::command_t m =
       make_command(kind, sequence, upload_id, key_ ? &*key_ : nullptr);
   if (lcm_->publish(kCommandChannel, &m) != 0)
-    throw std::runtime_error(std::string("command ") + fw::to_string(kind) +
+    throw std::runtime_error(std::string("command ") + coweld::to_string(kind) +
                              ": LCM publish failed");
 }
 

@@ -3,8 +3,8 @@
 // Fire and forget: the controller's answer shows in status_t (last_command_id = low 32 bits
 // of the sequence number, last_command, last_result).
 
-#include "common/signing.hpp"
-#include "firmware/controller_api.hpp"
+#include "common/link/signing.hpp"
+#include "common/link/controller_api.hpp"
 
 #include <cstdint>
 #include <optional>
@@ -22,7 +22,7 @@ class CommandSender {
 
   /// `upload_id`: for load, the accepted upload (UploadResult::upload_id); 0 otherwise.
   /// Throws std::runtime_error if LCM cannot publish.
-  void send(fw::CommandKind kind, std::uint64_t sequence, std::uint64_t upload_id = 0);
+  void send(CommandKind kind, std::uint64_t sequence, std::uint64_t upload_id = 0);
 
  private:
   lcm::LCM* lcm_;

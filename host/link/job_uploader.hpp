@@ -1,5 +1,5 @@
 #pragma once
-// Host: uploads a job file to the controller over LCM (common/link_protocol.hpp) and returns
+// Host: uploads a job file to the controller over LCM (common/link/link_protocol.hpp) and returns
 // its verdict. First the signed begin (header, sequence, a digest of every chunk), sent again
 // every ack_timeout until the controller answers it (at most max_rounds times); a begin it
 // refuses (replay, busy, size) ends the upload as rejected with its reason. Then
@@ -21,9 +21,9 @@
 // lcm::LCM is used directly: upload() calls lcm.handleTimeout() while it waits, so with
 // memq:// the controller's handlers on the same instance run inside it (one-process tests).
 
-#include "common/link_protocol.hpp"
-#include "common/loss_injector.hpp"
-#include "common/signing.hpp"
+#include "common/link/link_protocol.hpp"
+#include "common/rt/loss_injector.hpp"
+#include "common/link/signing.hpp"
 
 #include <chrono>
 #include <cstdint>
@@ -69,14 +69,14 @@ struct UploadOptions {
 };
 
 enum class UploadOutcome : std::uint8_t {
-  accepted,   // the controller validated and staged the job
-  rejected,   // the controller refused it: reason says why
-  no_answer,  // no verdict: none after max_rounds rounds, or the controller lost the upload
+  kAccepted,   // the controller validated and staged the job
+  kRejected,   // the controller refused it: reason says why
+  kNoAnswer,  // no verdict: none after max_rounds rounds, or the controller lost the upload
 };
 const char* to_string(UploadOutcome o) noexcept;
 
 struct UploadResult {
-  UploadOutcome outcome = UploadOutcome::no_answer;
+  UploadOutcome outcome = UploadOutcome::kNoAnswer;
   std::string reason;              // the controller's (rejected), or what was last heard
   std::uint64_t upload_id = 0;
   std::uint64_t sequence = 0;
@@ -94,7 +94,7 @@ struct UploadResult {
   int rounds = 0;                  // all rounds (window rounds included)
   double seconds = 0.0;            // wall time of upload()
 
-  [[nodiscard]] bool accepted() const noexcept { return outcome == UploadOutcome::accepted; }
+  [[nodiscard]] bool accepted() const noexcept { return outcome == UploadOutcome::kAccepted; }
 };
 
 class JobUploader {
@@ -116,7 +116,24 @@ class JobUploader {
   [[nodiscard]] const UploadOptions& options() const noexcept { return options_; }
 
  private:
+  struct Upload;  // one upload in progress (job_uploader.cpp)
+
   void handle_ack(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+
+  // The stages of upload().
+  /// Publishes raw bytes; throws std::runtime_error when LCM fails.
+  void publish(const char* channel, const void* data, std::size_t n);
+  /// Handles LCM until the awaited ack arrives (answered_) or ack_timeout passes.
+  void wait_answer();
+  /// The begin until answered; false: refused (outcome rejected) or never answered.
+  bool begin_upload(Upload& u, const std::vector<std::uint8_t>& begin_wire);
+  /// Chunk i, unless the injected loss drops it.
+  void send_chunk(Upload& u, std::uint32_t i);
+  /// The rounds after an answered begin; true when they reach a decision.
+  bool send_rounds(Upload& u);
+  /// A round's answer to the commit; true when it decides the upload, else `resend` gets the
+  /// missing chunks below `next_new`.
+  bool take_answer(Upload& u, std::uint32_t next_new, std::vector<std::uint32_t>& resend);
 
   lcm::LCM* lcm_;
   SecretKey key_{};

@@ -1,6 +1,6 @@
 #include "host/link/log_recorder.hpp"
 
-#include "common/link_protocol.hpp"
+#include "common/link/link_protocol.hpp"
 
 #include <lcm/lcm-cpp.hpp>
 

@@ -1,7 +1,7 @@
 #include "host/link/run_report.hpp"
 
-#include "common/link_protocol.hpp"
-#include "firmware/state_machine.hpp"
+#include "common/link/link_protocol.hpp"
+#include "common/link/cell_state.hpp"
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -87,10 +87,10 @@ RunMetrics run_metrics(const RunLog& log, const std::vector<std::string>& names)
   std::vector<Acc> acc(rows.size());
   Acc ext, obj;
   double weld_start = -1.0;
-  const auto weld = static_cast<std::int8_t>(fw::State::weld);
+  const auto weld = static_cast<std::int8_t>(State::kWeld);
   for (const auto& t : log.telemetry) {
     m.job_time = t.job_time;
-    if (fw::is_moving(static_cast<fw::State>(t.state))) {
+    if (is_moving(static_cast<State>(t.state))) {
       for (int r = 0; r < t.robot_count; ++r) {
         for (int a = 0; a < 6; ++a) {
           const double d = std::abs(t.q_cmd[static_cast<std::size_t>(r)][static_cast<std::size_t>(a)] -

@@ -1,7 +1,7 @@
 #include "host/link/signed_messages.hpp"
 
-#include "common/crc32.hpp"
-#include "common/link_protocol.hpp"
+#include "common/rt/crc32.hpp"
+#include "common/link/link_protocol.hpp"
 
 #include <algorithm>
 #include <cstring>
@@ -60,7 +60,7 @@ coweld_lcm::job_commit_t make_commit(std::span<const std::uint8_t> job, std::uin
   return m;
 }
 
-coweld_lcm::command_t make_command(fw::CommandKind kind, std::uint64_t sequence,
+coweld_lcm::command_t make_command(CommandKind kind, std::uint64_t sequence,
                                    std::uint64_t upload_id, const SecretKey* key) {
   coweld_lcm::command_t m{};
   m.kind = static_cast<std::int8_t>(kind);

@@ -1,10 +1,10 @@
 #pragma once
-// Host: signed job_begin_t, job_commit_t and command_t messages (common/link_protocol.hpp says
+// Host: signed job_begin_t, job_commit_t and command_t messages (common/link/link_protocol.hpp says
 // what the signatures cover). Pure functions; the uploader and the command sender publish
 // them, tests build forged, unsigned and replayed ones from them.
 
-#include "common/signing.hpp"
-#include "firmware/controller_api.hpp"
+#include "common/link/signing.hpp"
+#include "common/link/controller_api.hpp"
 
 #include <coweld_lcm/command_t.hpp>
 #include <coweld_lcm/job_begin_t.hpp>
@@ -27,7 +27,7 @@ coweld_lcm::job_commit_t make_commit(std::span<const std::uint8_t> job, std::uin
                                      std::uint64_t sequence, const SecretKey& key);
 
 /// A command; `key` nullptr makes it unsigned (only stop and estop are obeyed then).
-coweld_lcm::command_t make_command(fw::CommandKind kind, std::uint64_t sequence,
+coweld_lcm::command_t make_command(CommandKind kind, std::uint64_t sequence,
                                    std::uint64_t upload_id, const SecretKey* key);
 
 }  // namespace coweld::link

@@ -1,6 +1,6 @@
 #include "host/map/cell_check.hpp"
 
-#include "common/opw_kinematics.hpp"
+#include "common/math/opw_kinematics.hpp"
 
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/narrowphase/collision.h>
@@ -33,10 +33,10 @@ void keep(Clearance& best, Clearance&& candidate) {
 
 const char* to_string(PairClass c) noexcept {
   switch (c) {
-    case PairClass::map: return "map";
-    case PairClass::robots: return "robots";
-    case PairClass::self: return "self";
-    case PairClass::workpiece: return "workpiece";
+    case PairClass::kMap: return "map";
+    case PairClass::kRobots: return "robots";
+    case PairClass::kSelf: return "self";
+    case PairClass::kWorkpiece: return "workpiece";
   }
   return "?";
 }
@@ -44,7 +44,7 @@ const char* to_string(PairClass c) noexcept {
 std::vector<CheckRobot> check_robots(const CellModel& cell) {
   std::vector<CheckRobot> out;
   for (const auto& r : cell.robots) {
-    out.push_back(CheckRobot{r.name, r.model, r.role, r.base, r.role == RobotRole::transfer && r.grasp.has_value()});
+    out.push_back(CheckRobot{r.name, r.model, r.role, r.base, r.role == RobotRole::kTransfer && r.grasp.has_value()});
   }
   return out;
 }
@@ -58,7 +58,7 @@ PairClass SampleClearance::colliding_class() const {
   for (std::size_t i = 0; i < kPairClasses; ++i) {
     if (closest[i].collision && (best == kPairClasses || closest[i].distance < closest[best].distance)) best = i;
   }
-  return best == kPairClasses ? PairClass::map : static_cast<PairClass>(best);
+  return best == kPairClasses ? PairClass::kMap : static_cast<PairClass>(best);
 }
 
 std::array<CellChecker::PipeSolid, 2> CellChecker::pipe_solids(const Workpiece& w) {
@@ -99,7 +99,7 @@ CellChecker::CellChecker(const CellModel& cell, const CellMap& map, const Collis
   impl_->pipes = pipe_solids(cell.workpiece);
   for (std::size_t r = 0; r < robots_.size(); ++r) {
     const CheckRobot& robot = robots_[r];
-    impl_->tool_radius.push_back(robot.role == RobotRole::welding ? settings_.torch_radius : settings_.gripper_radius);
+    impl_->tool_radius.push_back(robot.role == RobotRole::kWelding ? settings_.torch_radius : settings_.gripper_radius);
     int last = 0;
     for (const auto& c : robot.model.capsules) last = std::max(last, c.link);
     impl_->last_link.push_back(last);
@@ -143,6 +143,45 @@ SampleClearance CellChecker::check(const std::vector<Joints>& q, const Pose& obj
   return check_impl(q, object, bounds, &memory);
 }
 
+/// One check_impl call: the shapes at q, the object pose, the class bounds, the memory (or
+/// none) with its tolerance and slack, and the result so far.
+struct CellChecker::Pass {
+  using Entry = CheckMemory::Entry;
+  const std::vector<std::vector<PosedCapsule>>& shape;  // [robot][shape]
+  const Pose& object;
+  const ClassBounds& bounds;
+  CheckMemory* mem;
+  double tol;
+  double slack;
+  SampleClearance& out;
+
+  double bound(PairClass c) const { return bounds[static_cast<std::size_t>(c)]; }
+  Clearance& best(PairClass c) { return out.closest[static_cast<std::size_t>(c)]; }
+  // The memory (CheckMemory): a pair is skipped when its remembered lower bound, less how far
+  // its shape has moved since, still meets what the class needs.
+  bool provably_far(const Entry& e, const Vec3& a, const Vec3& b, double need, double m) const {
+    if (!e.valid || !std::isfinite(need)) return false;
+    const double moved = std::max((a - e.p0).norm(), (b - e.p1).norm());
+    return e.bound - moved >= std::max(need - tol, m);
+  }
+  static void remember(Entry& e, double lower_bound, const Vec3& a, const Vec3& b) {
+    e.valid = true;
+    e.bound = lower_bound;
+    e.p0 = a;
+    e.p1 = b;
+  }
+};
+
+/// A pipe at the object pose (world): its solid, its bounding sphere and centre.
+struct CellChecker::PosedPipe {
+  std::size_t p;  // index into Impl::pipes
+  const PipeSolid& pipe;
+  Pose centre;
+  Object solid;
+  double sphere;  // the bounding sphere's radius
+  Vec3 c0;        // the centre's position
+};
+
 SampleClearance CellChecker::check_impl(const std::vector<Joints>& q, const Pose& object, const ClassBounds& bounds,
                                         CheckMemory* mem) const {
   if (q.size() != robots_.size()) {
@@ -150,38 +189,29 @@ SampleClearance CellChecker::check_impl(const std::vector<Joints>& q, const Pose
                              std::to_string(robots_.size()) + " robots");
   }
   SampleClearance out;
-  auto& best = out.closest;
-  const double margin = settings_.margin;
-  const double wmargin = settings_.workpiece_margin;
-  const auto bound = [&](PairClass c) { return bounds[static_cast<std::size_t>(c)]; };
-  auto& map_best = best[static_cast<std::size_t>(PairClass::map)];
-  auto& robots_best = best[static_cast<std::size_t>(PairClass::robots)];
-  auto& self_best = best[static_cast<std::size_t>(PairClass::self)];
-  auto& wp_best = best[static_cast<std::size_t>(PairClass::workpiece)];
 
   std::vector<std::vector<PosedCapsule>> shape(robots_.size());
   for (std::size_t r = 0; r < robots_.size(); ++r) shape[r] = shapes(r, q[r]);
 
-  // The memory (CheckMemory): a pair is skipped when its remembered lower bound, less how far
-  // its shape has moved since, still meets what the class needs.
-  using Entry = CheckMemory::Entry;
   if (mem != nullptr && mem->shape_.size() != robots_.size()) {
     mem->shape_.assign(robots_.size(), {});
     for (std::size_t r = 0; r < robots_.size(); ++r) mem->shape_[r].assign(shape[r].size(), {});
   }
   const double tol = mem != nullptr ? mem->tolerance_ : 0.0;
   const double slack = mem != nullptr ? mem->slack_ : 0.0;
-  const auto provably_far = [&](const Entry& e, const Vec3& a, const Vec3& b, double need, double m) {
-    if (!e.valid || !std::isfinite(need)) return false;
-    const double moved = std::max((a - e.p0).norm(), (b - e.p1).norm());
-    return e.bound - moved >= std::max(need - tol, m);
-  };
-  const auto remember = [](Entry& e, double lower_bound, const Vec3& a, const Vec3& b) {
-    e.valid = true;
-    e.bound = lower_bound;
-    e.p0 = a;
-    e.p1 = b;
-  };
+  Pass ps{shape, object, bounds, mem, tol, slack, out};
+
+  check_capsule_pairs(ps);
+  check_map(ps);
+  check_workpiece(ps);
+  return out;
+}
+
+void CellChecker::check_capsule_pairs(Pass& ps) const {
+  const auto& shape = ps.shape;
+  const double margin = settings_.margin;
+  auto& robots_best = ps.best(PairClass::kRobots);
+  auto& self_best = ps.best(PairClass::kSelf);
 
   // Capsule pairs are cheap: measure them all, build the labelled result only when closer.
   const auto pair = [](Clearance& b, const PosedCapsule& x, const PosedCapsule& y, double m) {
@@ -199,20 +229,29 @@ SampleClearance CellChecker::check_impl(const std::vector<Joints>& q, const Pose
         for (const auto& b : shape[s]) pair(robots_best, a, b, margin);
     }
   }
+}
+
+void CellChecker::check_map(Pass& ps) const {
+  using Entry = CheckMemory::Entry;
+  const auto& shape = ps.shape;
+  CheckMemory* mem = ps.mem;
+  const double margin = settings_.margin;
+  const double slack = ps.slack;
+  auto& map_best = ps.best(PairClass::kMap);
 
   // The map: a capsule's exact distance is only needed below the class's best so far.
   for (std::size_t r = 0; r < robots_.size(); ++r) {
     for (std::size_t i = 0; i < shape[r].size(); ++i) {
       const PosedCapsule& c = shape[r][i];
       if (c.link == 0) continue;
-      const double below = std::min(bound(PairClass::map), map_best.distance);
+      const double below = std::min(ps.bound(PairClass::kMap), map_best.distance);
       if (mem == nullptr) {
         keep(map_best, impl_->map.clearance_below(c, below, margin));
         continue;
       }
       Entry& e = mem->shape_[r][i][0];
       const double need = std::max(below, margin);
-      if (provably_far(e, c.p0, c.p1, need, margin)) {
+      if (ps.provably_far(e, c.p0, c.p1, need, margin)) {
         ++mem->skipped;
         continue;
       }
@@ -221,91 +260,125 @@ SampleClearance CellChecker::check_impl(const std::vector<Joints>& q, const Pose
         PosedCapsule big = c;
         big.radius += need + slack;
         if (impl_->map.clear_of(fcl_capsule(big))) {
-          remember(e, need + slack, c.p0, c.p1);
+          ps.remember(e, need + slack, c.p0, c.p1);
           continue;
         }
       }
       Clearance cl = impl_->map.clearance_below(c, below, margin);
-      remember(e, std::isfinite(cl.distance) ? cl.distance : need, c.p0, c.p1);
+      ps.remember(e, std::isfinite(cl.distance) ? cl.distance : need, c.p0, c.p1);
       keep(map_best, std::move(cl));
     }
   }
+}
+
+void CellChecker::check_workpiece(Pass& ps) const {
+  const Pose& object = ps.object;
 
   // The workpiece.
   const Pose object_inv = object.inverse();
   for (std::size_t p = 0; p < impl_->pipes.size(); ++p) {
     const PipeSolid& pipe = impl_->pipes[p];
     const Pose centre = object * pipe.centre;
-    const Object solid = cylinder_object(centre, pipe.radius, pipe.length);
-    const double sphere = std::hypot(pipe.radius, 0.5 * pipe.length);  // bounding sphere
-    const Vec3 c0 = centre.translation();
-    for (std::size_t r = 0; r < robots_.size(); ++r) {
-      for (std::size_t i = 0; i < shape[r].size(); ++i) {
-        const PosedCapsule& c = shape[r][i];
-        if (robots_[r].grips && (c.link == kToolLink || c.link == impl_->last_link[r])) continue;
-        const double limit = std::max(std::min(bound(PairClass::workpiece), wp_best.distance), wmargin);
-        // Relative to the pipe: the capsule's ends in the object frame.
-        Entry* e = mem != nullptr ? &mem->shape_[r][i][1 + p] : nullptr;
-        const Vec3 a = object_inv * c.p0, b = object_inv * c.p1;
-        if (e != nullptr && provably_far(*e, a, b, limit, wmargin)) {
-          ++mem->skipped;
-          continue;
-        }
-        // Cheap lower bound first: the capsule against the pipe's bounding sphere.
-        const double lower = segment_distance(c.p0, c.p1, c0, c0) - c.radius - sphere;
-        if (lower >= limit) {
-          if (e != nullptr) remember(*e, lower, a, b);
-          continue;
-        }
-        if (mem != nullptr) ++mem->measured;
-        Clearance cl = fcl_clearance(fcl_capsule(c), solid, c.label(), pipe.label, wmargin);
-        if (e != nullptr) remember(*e, cl.distance, a, b);
-        keep(wp_best, std::move(cl));
-      }
-    }
-    // The pipe against the map; its motion bound: the centre's move plus the rotation's angle
-    // times the bounding sphere's radius.
-    const double below = std::min(bound(PairClass::workpiece), wp_best.distance);
-    const double grow = std::max(below, margin);
-    if (mem != nullptr) {
-      Entry& e = mem->pipe_map_[p];
-      if (e.valid && std::isfinite(grow)) {
-        const Mat3 dr = centre.linear() * mem->pipe_pose_[p].linear().transpose();
-        const double moved = (c0 - mem->pipe_pose_[p].translation()).norm() + Eigen::AngleAxisd(dr).angle() * sphere;
-        if (e.bound - moved >= std::max(grow - tol, margin)) {
-          ++mem->skipped;
-          continue;
-        }
-      }
-      ++mem->measured;
-      const auto note = [&](double lower_bound) {
-        e.valid = true;
-        e.bound = lower_bound;
-        mem->pipe_pose_[p] = centre;
-      };
-      if (std::isfinite(grow) &&
-          impl_->map.clear_of(cylinder_object(centre, pipe.radius + grow + slack, pipe.length + 2.0 * (grow + slack)))) {
-        note(grow + slack);
+    const PosedPipe pp{p, pipe, centre, cylinder_object(centre, pipe.radius, pipe.length),
+                       std::hypot(pipe.radius, 0.5 * pipe.length), centre.translation()};
+    check_pipe_shapes(ps, pp, object_inv);
+    check_pipe_map(ps, pp);
+  }
+}
+
+void CellChecker::check_pipe_shapes(Pass& ps, const PosedPipe& pp, const Pose& object_inv) const {
+  using Entry = CheckMemory::Entry;
+  const auto& shape = ps.shape;
+  CheckMemory* mem = ps.mem;
+  const double wmargin = settings_.workpiece_margin;
+  auto& wp_best = ps.best(PairClass::kWorkpiece);
+  const std::size_t p = pp.p;
+  const PipeSolid& pipe = pp.pipe;
+  const Object& solid = pp.solid;
+  const double sphere = pp.sphere;
+  const Vec3& c0 = pp.c0;
+
+  for (std::size_t r = 0; r < robots_.size(); ++r) {
+    for (std::size_t i = 0; i < shape[r].size(); ++i) {
+      const PosedCapsule& c = shape[r][i];
+      if (robots_[r].grips && (c.link == kToolLink || c.link == impl_->last_link[r])) continue;
+      const double limit = std::max(std::min(ps.bound(PairClass::kWorkpiece), wp_best.distance), wmargin);
+      // Relative to the pipe: the capsule's ends in the object frame.
+      Entry* e = mem != nullptr ? &mem->shape_[r][i][1 + p] : nullptr;
+      const Vec3 a = object_inv * c.p0, b = object_inv * c.p1;
+      if (e != nullptr && ps.provably_far(*e, a, b, limit, wmargin)) {
+        ++mem->skipped;
         continue;
       }
-      Clearance cl = std::isfinite(grow)
-                         ? [&] {
-                             const Object inflated = cylinder_object(centre, pipe.radius + grow, pipe.length + 2.0 * grow);
-                             return impl_->map.object_clearance_below(solid, &inflated, pipe.label, margin);
-                           }()
-                         : impl_->map.object_clearance_below(solid, nullptr, pipe.label, margin);
-      note(std::isfinite(cl.distance) ? cl.distance : grow);
+      // Cheap lower bound first: the capsule against the pipe's bounding sphere.
+      const double lower = segment_distance(c.p0, c.p1, c0, c0) - c.radius - sphere;
+      if (lower >= limit) {
+        if (e != nullptr) ps.remember(*e, lower, a, b);
+        continue;
+      }
+      if (mem != nullptr) ++mem->measured;
+      Clearance cl = fcl_clearance(fcl_capsule(c), solid, c.label(), pipe.label, wmargin);
+      if (e != nullptr) ps.remember(*e, cl.distance, a, b);
       keep(wp_best, std::move(cl));
-      continue;
-    }
-    if (std::isfinite(grow)) {
-      const Object inflated = cylinder_object(centre, pipe.radius + grow, pipe.length + 2.0 * grow);
-      keep(wp_best, impl_->map.object_clearance_below(solid, &inflated, pipe.label, margin));
-    } else {
-      keep(wp_best, impl_->map.object_clearance_below(solid, nullptr, pipe.label, margin));
     }
   }
-  return out;
+}
+
+void CellChecker::check_pipe_map(Pass& ps, const PosedPipe& pp) const {
+  using Entry = CheckMemory::Entry;
+  CheckMemory* mem = ps.mem;
+  const double margin = settings_.margin;
+  const double tol = ps.tol;
+  const double slack = ps.slack;
+  auto& wp_best = ps.best(PairClass::kWorkpiece);
+  const std::size_t p = pp.p;
+  const PipeSolid& pipe = pp.pipe;
+  const Pose& centre = pp.centre;
+  const Object& solid = pp.solid;
+  const double sphere = pp.sphere;
+  const Vec3& c0 = pp.c0;
+
+  // The pipe against the map; its motion bound: the centre's move plus the rotation's angle
+  // times the bounding sphere's radius.
+  const double below = std::min(ps.bound(PairClass::kWorkpiece), wp_best.distance);
+  const double grow = std::max(below, margin);
+  if (mem != nullptr) {
+    Entry& e = mem->pipe_map_[p];
+    if (e.valid && std::isfinite(grow)) {
+      const Mat3 dr = centre.linear() * mem->pipe_pose_[p].linear().transpose();
+      const double moved = (c0 - mem->pipe_pose_[p].translation()).norm() + Eigen::AngleAxisd(dr).angle() * sphere;
+      if (e.bound - moved >= std::max(grow - tol, margin)) {
+        ++mem->skipped;
+        return;
+      }
+    }
+    ++mem->measured;
+    const auto note = [&](double lower_bound) {
+      e.valid = true;
+      e.bound = lower_bound;
+      mem->pipe_pose_[p] = centre;
+    };
+    if (std::isfinite(grow) &&
+        impl_->map.clear_of(cylinder_object(centre, pipe.radius + grow + slack, pipe.length + 2.0 * (grow + slack)))) {
+      note(grow + slack);
+      return;
+    }
+    Clearance cl = std::isfinite(grow)
+                       ? [&] {
+                           const Object inflated = cylinder_object(centre, pipe.radius + grow, pipe.length + 2.0 * grow);
+                           return impl_->map.object_clearance_below(solid, &inflated, pipe.label, margin);
+                         }()
+                       : impl_->map.object_clearance_below(solid, nullptr, pipe.label, margin);
+    note(std::isfinite(cl.distance) ? cl.distance : grow);
+    keep(wp_best, std::move(cl));
+    return;
+  }
+  if (std::isfinite(grow)) {
+    const Object inflated = cylinder_object(centre, pipe.radius + grow, pipe.length + 2.0 * grow);
+    keep(wp_best, impl_->map.object_clearance_below(solid, &inflated, pipe.label, margin));
+  } else {
+    keep(wp_best, impl_->map.object_clearance_below(solid, nullptr, pipe.label, margin));
+  }
 }
 
 }  // namespace coweld

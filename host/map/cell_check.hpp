@@ -13,9 +13,9 @@
 //
 // Host side: throws std::runtime_error on bad input (a configuration count that does not match).
 
-#include "common/cell_model.hpp"
-#include "common/robot_model.hpp"
-#include "common/se3.hpp"
+#include "common/model/cell_model.hpp"
+#include "common/model/robot_model.hpp"
+#include "common/math/se3.hpp"
 #include "host/map/cell_map.hpp"
 #include "host/map/collision.hpp"
 
@@ -29,7 +29,7 @@
 
 namespace coweld {
 
-enum class PairClass { map, robots, self, workpiece };
+enum class PairClass { kMap, kRobots, kSelf, kWorkpiece };
 inline constexpr std::size_t kPairClasses = 4;
 const char* to_string(PairClass c) noexcept;
 
@@ -37,7 +37,7 @@ const char* to_string(PairClass c) noexcept;
 struct CheckRobot {
   std::string name;
   RobotModel model;
-  RobotRole role = RobotRole::transfer;
+  RobotRole role = RobotRole::kTransfer;
   Pose base = Pose::Identity();
   bool grips = false;  // holds the workpiece: its last link and tool are not checked against it
 };
@@ -134,6 +134,14 @@ class CellChecker {
  private:
   SampleClearance check_impl(const std::vector<Joints>& q, const Pose& object, const ClassBounds& bounds,
                              CheckMemory* memory) const;
+  // The stages of check_impl, in its order (cell_check.cpp).
+  struct Pass;       // one check: the shapes, bounds, memory and result so far
+  struct PosedPipe;  // a pipe at the object pose
+  void check_capsule_pairs(Pass& ps) const;  // self and robots
+  void check_map(Pass& ps) const;
+  void check_workpiece(Pass& ps) const;  // per pipe: the next two
+  void check_pipe_shapes(Pass& ps, const PosedPipe& pp, const Pose& object_inv) const;
+  void check_pipe_map(Pass& ps, const PosedPipe& pp) const;
   struct Impl;
   std::vector<CheckRobot> robots_;
   CollisionSettings settings_;

@@ -51,8 +51,8 @@ Vec3 centre(const octomap::OcTree& t, const octomap::OcTreeKey& k) {
 }
 
 Occupancy state_of(const octomap::OcTree& t, const octomap::OcTreeNode* n) {
-  if (n == nullptr) return Occupancy::unknown;
-  return t.isNodeOccupied(n) ? Occupancy::occupied : Occupancy::free;
+  if (n == nullptr) return Occupancy::kUnknown;
+  return t.isNodeOccupied(n) ? Occupancy::kOccupied : Occupancy::kFree;
 }
 
 /// Sets every unknown voxel of the key cube [lo, lo + 2^(16 - depth)) that is also in `box`
@@ -103,7 +103,7 @@ bool voxel_overlaps(const Obstacle& o, const Vec3& c, double size) {
   // Half extents of the voxel's bounding box in the obstacle frame (the voxel itself when the
   // frames are aligned).
   const Vec3 h = 0.5 * size * R.cwiseAbs().transpose() * Vec3::Ones();
-  if (o.shape == ShapeKind::box) {
+  if (o.shape == ShapeKind::kBox) {
     const Vec3 half = 0.5 * o.size;
     for (int i = 0; i < 3; ++i) {
       if (std::abs(local[i]) >= half[i] + h[i] - kTouch) return false;
@@ -159,7 +159,7 @@ void CellMap::mark_known(const std::vector<Obstacle>& obstacles) {
     const double cx = centre(t, make_key(x, box.lo[1], box.lo[2])).x();
     near.clear();
     for (const auto& o : obstacles) {
-      const double reach = o.shape == ShapeKind::box ? 0.5 * o.size.norm()
+      const double reach = o.shape == ShapeKind::kBox ? 0.5 * o.size.norm()
                                                      : std::hypot(o.radius, 0.5 * o.length);
       if (std::abs(o.pose.translation().x() - cx) < reach + r) near.push_back(&o);
     }

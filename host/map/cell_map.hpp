@@ -1,5 +1,5 @@
 #pragma once
-// The workspace map: an OctoMap occupancy octree of the cell (DESIGN.md "Maps").
+// The workspace map: an OctoMap occupancy octree of the cell, from its primitives and scans.
 //
 // A map built from the cell file's primitives knows the whole cell box: every voxel whose
 // centre lies in the bounds is marked free, except those that overlap an obstacle (occupied).
@@ -9,8 +9,8 @@
 //
 // Host side: throws std::runtime_error on bad input or I/O failure.
 
-#include "common/cell_model.hpp"
-#include "common/se3.hpp"
+#include "common/model/cell_model.hpp"
+#include "common/math/se3.hpp"
 #include "host/map/point_cloud.hpp"
 
 #include <cstddef>
@@ -25,7 +25,7 @@ namespace coweld {
 
 inline constexpr double kDefaultMapResolution = 0.02;  // m
 
-enum class Occupancy { unknown, free, occupied };
+enum class Occupancy { kUnknown, kFree, kOccupied };
 
 struct MapCounts {
   std::size_t leaves = 0;           // octree leaves (after pruning, any size)

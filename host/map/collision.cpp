@@ -1,6 +1,6 @@
 #include "host/map/collision.hpp"
 
-#include "common/opw_kinematics.hpp"
+#include "common/math/opw_kinematics.hpp"
 
 #include <fcl/geometry/octree/octree.h>
 #include <fcl/geometry/shape/capsule.h>

@@ -9,9 +9,9 @@
 // rounded end at the TCP (tool_capsule(), link kToolLink). The workpiece, self collision and the
 // per-sample check of a whole job are in cell_check.hpp / job_check.hpp.
 
-#include "common/cell_model.hpp"
-#include "common/robot_model.hpp"
-#include "common/se3.hpp"
+#include "common/model/cell_model.hpp"
+#include "common/model/robot_model.hpp"
+#include "common/math/se3.hpp"
 #include "host/map/cell_map.hpp"
 
 #include <array>

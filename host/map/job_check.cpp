@@ -37,8 +37,8 @@ std::vector<CheckRobot> check_robots(const Job& job, const CellModel& cell) {
       throw std::runtime_error("job robot '" + jr.name + "' is a " + jr.model + ", in cell '" + cell.name +
                                "' it is a " + cr->model.name);
     }
-    CheckRobot r{jr.name, cr->model, jr.role == JobRole::welding ? RobotRole::welding : RobotRole::transfer,
-                 to_pose(jr.base), jr.role == JobRole::transfer && cr->grasp.has_value()};
+    CheckRobot r{jr.name, cr->model, jr.role == JobRole::kWelding ? RobotRole::kWelding : RobotRole::kTransfer,
+                 to_pose(jr.base), jr.role == JobRole::kTransfer && cr->grasp.has_value()};
     r.model.tool = to_pose(jr.tool);
     out.push_back(std::move(r));
   }
@@ -128,7 +128,7 @@ JobCheckReport check_job(const Job& job, const CellChecker& checker, std::size_t
 }
 
 std::string describe(const JobCollision& c, const CollisionSettings& settings) {
-  const double m = c.pair_class == PairClass::workpiece && c.clearance.second != "map" ? settings.workpiece_margin
+  const double m = c.pair_class == PairClass::kWorkpiece && c.clearance.second != "map" ? settings.workpiece_margin
                                                                                         : settings.margin;
   std::string s = std::string(to_string(c.pair_class)) + " collision: " + c.clearance.first + " - " +
                   c.clearance.second + " at " + where(c.sample, c.t) + ", distance " + metres(c.clearance.distance) +

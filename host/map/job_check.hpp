@@ -11,8 +11,8 @@
 //
 // Host side: throws std::runtime_error when the job does not fit the cell (robot names, models).
 
-#include "common/cell_model.hpp"
-#include "common/job.hpp"
+#include "common/model/cell_model.hpp"
+#include "common/job/job.hpp"
 #include "host/map/cell_check.hpp"
 #include "host/map/cell_map.hpp"
 
@@ -32,7 +32,7 @@ struct ClassMinimum {
 };
 
 struct JobCollision {
-  PairClass pair_class = PairClass::map;
+  PairClass pair_class = PairClass::kMap;
   std::size_t sample = 0;
   double t = 0.0;
   Clearance clearance;
@@ -40,7 +40,7 @@ struct JobCollision {
 
 /// A run of checked samples in which the same pair is the closest colliding pair of its class.
 struct CollisionSpan {
-  PairClass pair_class = PairClass::map;
+  PairClass pair_class = PairClass::kMap;
   std::string first, second;  // labels
   std::size_t first_sample = 0, last_sample = 0;
   double t0 = 0.0, t1 = 0.0;  // s

@@ -5,7 +5,7 @@
 // Host side: errors throw std::runtime_error naming the file and the line (text) or byte
 // offset (binary) where the problem is.
 
-#include "common/se3.hpp"
+#include "common/math/se3.hpp"
 
 #include <cstddef>
 #include <filesystem>

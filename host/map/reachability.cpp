@@ -1,7 +1,7 @@
 #include "host/map/reachability.hpp"
 
-#include "common/jacobian.hpp"
-#include "common/opw_kinematics.hpp"
+#include "common/math/jacobian.hpp"
+#include "common/math/opw_kinematics.hpp"
 
 #include <octomap/ColorOcTree.h>
 

@@ -6,8 +6,8 @@
 //
 // Host side: throws std::runtime_error on bad input or I/O failure.
 
-#include "common/cell_model.hpp"
-#include "common/se3.hpp"
+#include "common/model/cell_model.hpp"
+#include "common/math/se3.hpp"
 
 #include <array>
 #include <cstddef>
@@ -55,7 +55,7 @@ namespace coweld {
 /// p), so sample k needs the position p + offset[k] with the fixed orientation R[k]. The grid
 /// is over world TCP positions (voxel keys as above); voxel v holds a bit per sample k: IK at
 /// (centre of v, R[k]) has a solution within the joint limits, and the worst translational
-/// manipulability (common/jacobian.hpp) of those solutions. Only the voxels that p in the
+/// manipulability (common/math/jacobian.hpp) of those solutions. Only the voxels that p in the
 /// search box can ask about (padded by one voxel) are solved; the others stay "reachable".
 /// Voxel centres stand for the whole voxel: a coarse grid may reject a p near the border of
 /// the feasible region (planner.hpp PlanOptions::reachability_filter says so).

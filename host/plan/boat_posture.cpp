@@ -17,14 +17,14 @@ double twist_e3(const Mat3& m) noexcept { return std::atan2(m(1, 0) - m(0, 1), m
 }  // namespace
 
 OrientationStrategy parse_orientation_strategy(std::string_view name) {
-  if (name == "fixed-travel") return OrientationStrategy::fixed_travel;
-  if (name == "min-rotation") return OrientationStrategy::min_rotation;
+  if (name == "fixed-travel") return OrientationStrategy::kFixedTravel;
+  if (name == "min-rotation") return OrientationStrategy::kMinRotation;
   throw std::invalid_argument("orientation strategy must be 'fixed-travel' or 'min-rotation', not '" +
                               std::string(name) + "'");
 }
 
 std::string_view to_string(OrientationStrategy s) noexcept {
-  return s == OrientationStrategy::fixed_travel ? "fixed-travel" : "min-rotation";
+  return s == OrientationStrategy::kFixedTravel ? "fixed-travel" : "min-rotation";
 }
 
 void validate_world_triad(const WorldTriad& t) {
@@ -86,7 +86,7 @@ BoatPosture::BoatPosture(const Seam& seam, const WorldTriad& triad, OrientationS
   // twist about `up` is the twist about e3 of M = F(th)^T F_ref, independent of the triad.
   // Fixed-travel needs the table only to report its yaw, so a failure there is not fatal.
   auto fail = [this](const std::string& why) {
-    if (strategy_ == OrientationStrategy::min_rotation) throw std::runtime_error(why);
+    if (strategy_ == OrientationStrategy::kMinRotation) throw std::runtime_error(why);
     yaw_table_.clear();
   };
   yaw_table_.assign(kYawGrid + 1, 0.0);
@@ -164,7 +164,7 @@ PostureJet BoatPosture::jet(double theta) const noexcept {
   const Mat3 r = e_ * f.f.transpose();
   const Mat3 dr = e_ * f.df.transpose();
   const Mat3 ddr = e_ * f.ddf.transpose();
-  if (strategy_ == OrientationStrategy::fixed_travel) {
+  if (strategy_ == OrientationStrategy::kFixedTravel) {
     j.r = r;
     j.dr = dr;
     j.ddr = ddr;

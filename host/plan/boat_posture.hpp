@@ -1,5 +1,5 @@
 #pragma once
-// Ship-type ("boat") welding posture of the object (SPEC.md section 3, Step 2).
+// Ship-type ("boat") welding posture of the object (paper Section 3.2, second step).
 //
 // Constraint: at every theta the object orientation R_wo(theta) (world <- o) keeps the fillet
 // bisector at the point being welded vertical, b_hat -> up, so the torch works straight down
@@ -29,8 +29,8 @@
 //
 // theta_ref is the start of the weld (first segment): min-rotation holds the twist it had there.
 
-#include "common/cell_model.hpp"  // OrientationStrategy (plain data; shared with the cell file)
-#include "common/se3.hpp"
+#include "common/model/cell_model.hpp"  // OrientationStrategy (plain data; shared with the cell file)
+#include "common/math/se3.hpp"
 #include "host/plan/seam.hpp"
 
 #include <string_view>
@@ -38,7 +38,7 @@
 
 namespace coweld {
 
-// OrientationStrategy { fixed_travel, min_rotation } is defined in common/cell_model.hpp.
+// OrientationStrategy { fixed_travel, min_rotation } is defined in common/model/cell_model.hpp.
 
 /// "fixed-travel" | "min-rotation"; throws std::invalid_argument naming the bad value.
 OrientationStrategy parse_orientation_strategy(std::string_view name);

@@ -21,13 +21,13 @@ WeldMotionParams weld_motion_params(const CellModel& cell, const Seam& seam, con
   m.dt = cell.planner.controller_period;
   m.torch.work = pr.work_angle;
   m.torch.travel = pr.travel_angle;
-  if (pr.time_law == TimeLaw::constant_travel_speed) {
-    m.time_law = TimeLawKind::ConstantTravelSpeed;
+  if (pr.time_law == TimeLaw::kConstantTravelSpeed) {
+    m.time_law = TimeLawKind::kConstantTravelSpeed;
     m.limits = {pr.travel_speed, pr.max_travel_acceleration, pr.max_travel_jerk};
   } else {
     // The paper's uniform theta: the same mean travel speed, as a theta rate. The seam's
     // mean radius (turn length / 2 pi) turns the path limits into angular ones.
-    m.time_law = TimeLawKind::UniformTheta;
+    m.time_law = TimeLawKind::kUniformTheta;
     const double radius = seam.turn_length() / (2.0 * kPi);
     m.limits = {pr.travel_speed / radius, pr.max_travel_acceleration / radius, pr.max_travel_jerk / radius};
   }
@@ -51,7 +51,7 @@ Pose welding_target(const CellRobot& robot, const Pose& t_w_torch, double stando
 
 Pose robot_target(const CellModel& cell, std::size_t index, const ObjectState& s) {
   const CellRobot& r = cell.robots[index];
-  return r.role == RobotRole::transfer ? transfer_target(r, s.t_wo)
+  return r.role == RobotRole::kTransfer ? transfer_target(r, s.t_wo)
                                        : welding_target(r, s.t_w_torch, cell.process.standoff);
 }
 

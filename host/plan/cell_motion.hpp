@@ -3,7 +3,7 @@
 // settings give for an initial welding position p, and the tool targets (paper Eq. 9-12) of
 // each robot for an object state.
 
-#include "common/cell_model.hpp"
+#include "common/model/cell_model.hpp"
 #include "host/plan/object_trajectory.hpp"
 #include "host/plan/seam.hpp"
 

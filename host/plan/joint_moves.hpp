@@ -13,8 +13,8 @@
 //
 // Host side: throws std::runtime_error on bad input (sizes).
 
-#include "common/robot_model.hpp"
-#include "common/se3.hpp"
+#include "common/model/robot_model.hpp"
+#include "common/math/se3.hpp"
 #include "host/map/cell_check.hpp"
 
 #include <cstddef>
@@ -42,7 +42,7 @@ std::vector<Joints> path_samples(const RobotModel& m, const Joints& a, const Joi
 /// The first sample at which the motion collides, and what collides.
 struct MotionCollision {
   std::size_t sample = 0;
-  PairClass pair_class = PairClass::map;
+  PairClass pair_class = PairClass::kMap;
   Clearance clearance;
   std::string describe() const;
 };

@@ -1,6 +1,6 @@
 #include "host/plan/joint_tracker.hpp"
 
-#include "common/opw_kinematics.hpp"
+#include "common/math/opw_kinematics.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 #pragma once
-// Joint trajectories by inverse kinematics along a sequence of tool targets (SPEC section 3,
-// step 3): one consistent IK branch for the whole sequence (no branch flips), joints unwrapped
+// Joint trajectories by inverse kinematics along a sequence of tool targets (paper Section 3.2,
+// third step): one consistent IK branch for the whole sequence (no branch flips), joints unwrapped
 // continuously where the ranges allow (ik_nearest picks the nearest 2*pi shift), kept away from
 // the wrist, elbow and shoulder singularities, and (optionally) within the joint speed limits.
 //
@@ -8,8 +8,8 @@
 // (home, or the previous motion's end) first; if a branch fails later on, the next nearest
 // start is tried, so a feasible branch is found whenever one exists for the whole sequence.
 
-#include "common/robot_model.hpp"
-#include "common/se3.hpp"
+#include "common/model/robot_model.hpp"
+#include "common/math/se3.hpp"
 
 #include <span>
 #include <string>

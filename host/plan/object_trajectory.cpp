@@ -33,14 +33,14 @@ void check_dt(double dt) {
 }  // namespace
 
 PositionMode parse_position_mode(std::string_view name) {
-  if (name == "origin-fixed") return PositionMode::origin_fixed;
-  if (name == "seam-fixed") return PositionMode::seam_fixed;
+  if (name == "origin-fixed") return PositionMode::kOriginFixed;
+  if (name == "seam-fixed") return PositionMode::kSeamFixed;
   throw std::invalid_argument("position mode must be 'origin-fixed' or 'seam-fixed', not '" +
                               std::string(name) + "'");
 }
 
 std::string_view to_string(PositionMode m) noexcept {
-  return m == PositionMode::origin_fixed ? "origin-fixed" : "seam-fixed";
+  return m == PositionMode::kOriginFixed ? "origin-fixed" : "seam-fixed";
 }
 
 PointMotion body_point_motion(const ObjectState& s, const Vec3& p_o) noexcept {
@@ -74,7 +74,7 @@ ObjectState WeldMotion::state(double theta, double dtheta, double ddtheta) const
   s.ang_acc = w2 * dtheta * dtheta + w1 * ddtheta;
   const Vec3 rc = pj.r * sj.c;
   Vec3 p_o = params_.p;
-  if (params_.position == PositionMode::seam_fixed) {
+  if (params_.position == PositionMode::kSeamFixed) {
     p_o = weld_point_ - rc;
     const Vec3 p1 = -(pj.dr * sj.c + pj.r * sj.d1);
     const Vec3 p2 = -(pj.ddr * sj.c + 2.0 * pj.dr * sj.d1 + pj.r * sj.d2);
@@ -100,7 +100,7 @@ SCurve WeldMotion::segment_law(double theta0, double theta1) const {
     throw std::invalid_argument("weld segment [" + std::to_string(theta0) + ", " + std::to_string(theta1) +
                                 "] rad: need finite theta0 < theta1");
   }
-  const double len = params_.time_law == TimeLawKind::UniformTheta ? theta1 - theta0
+  const double len = params_.time_law == TimeLawKind::kUniformTheta ? theta1 - theta0
                                                                      : seam().arc_length(theta0, theta1);
   const SCurve law(len, params_.limits);
   return law.stretched(ticks_for(law.duration(), params_.dt) * params_.dt);
@@ -108,7 +108,7 @@ SCurve WeldMotion::segment_law(double theta0, double theta1) const {
 
 ObjectState WeldMotion::state_at(const SCurve& law, double theta0, double t) const noexcept {
   const PathState ps = law.at(t);
-  if (params_.time_law == TimeLawKind::UniformTheta) return state(theta0 + ps.s, ps.ds, ps.dds);
+  if (params_.time_law == TimeLawKind::kUniformTheta) return state(theta0 + ps.s, ps.ds, ps.dds);
   const double theta = seam().theta_at_arc_length(theta0, ps.s);
   const SeamJet j = seam().jet(theta);
   const double sp = j.d1.norm();
@@ -132,7 +132,7 @@ std::vector<ObjectSample> WeldMotion::sample_segment(double theta0, double theta
     double theta = 0.0;
     double dtheta = ps.ds;
     double ddtheta = ps.dds;
-    if (params_.time_law == TimeLawKind::UniformTheta) {
+    if (params_.time_law == TimeLawKind::kUniformTheta) {
       theta = theta0 + ps.s;
     } else {
       // March the arc-length inversion from the previous sample: short, cheap integrals.

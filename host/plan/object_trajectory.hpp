@@ -1,5 +1,5 @@
 #pragma once
-// Object trajectory for the weld (SPEC.md section 3, Step 2; paper Eq. 5, 6), sampled at the
+// Object trajectory for the weld (paper Section 3.2, second step; Eq. 5, 6), sampled at the
 // controller period, with analytic velocities and accelerations (they feed Newton-Euler).
 //
 // Per welding sample: theta(t) from the time law, the object pose T_wo = (R_wo(theta), p_o),
@@ -27,7 +27,7 @@
 // The torch target is interpolated the same way and lifted back along its axis by
 // lift * sin^2(pi u). theta is NaN on those samples.
 
-#include "common/se3.hpp"
+#include "common/math/se3.hpp"
 #include "host/plan/boat_posture.hpp"
 #include "host/plan/seam.hpp"
 #include "host/plan/time_law.hpp"
@@ -38,7 +38,7 @@
 
 namespace coweld {
 
-// PositionMode { origin_fixed, seam_fixed } is defined in common/cell_model.hpp.
+// PositionMode { origin_fixed, seam_fixed } is defined in common/model/cell_model.hpp.
 
 /// "origin-fixed" | "seam-fixed"; throws std::invalid_argument otherwise.
 PositionMode parse_position_mode(std::string_view name);
@@ -51,11 +51,11 @@ struct TorchAngles {
 
 struct WeldMotionParams {
   WorldTriad triad;
-  OrientationStrategy orientation = OrientationStrategy::fixed_travel;
-  PositionMode position = PositionMode::origin_fixed;
+  OrientationStrategy orientation = OrientationStrategy::kFixedTravel;
+  PositionMode position = PositionMode::kOriginFixed;
   Vec3 p = Vec3::Zero();   ///< initial welding position: object origin in w at theta_ref (m)
   double theta_ref = 0.0;  ///< weld start: min-rotation reference and seam-fixed weld point (rad)
-  TimeLawKind time_law = TimeLawKind::ConstantTravelSpeed;
+  TimeLawKind time_law = TimeLawKind::kConstantTravelSpeed;
   /// Path limits: rad/s, rad/s^2, rad/s^3 for uniform-theta; m/s, m/s^2, m/s^3 (seam travel)
   /// for constant-travel-speed.
   SCurveLimits limits{0.005, 0.05, 1.0};

@@ -1,6 +1,6 @@
 #pragma once
-// The three measures of the initial-welding-position objective (paper Eq. 1; SPEC section 3,
-// step 1), as pure functions of Jacobians and joint samples.
+// The three measures of the initial-welding-position objective (paper Eq. 1; Section 3.2,
+// first step), as pure functions of Jacobians and joint samples.
 //
 // DATBDMM, the dual-arm task-based directional manipulability: with J_i the 3x6 translational
 // Jacobian of transfer robot i at the object's centre, J_vc = sum_i (J_i J_i^T)^-1 and the
@@ -8,8 +8,8 @@
 // the arms' common velocity ellipsoid along u (Chiacchio et al. 1991). Computed with LDLT
 // solves, never explicit inverses. N >= 2 transfer robots.
 
-#include "common/robot_model.hpp"
-#include "common/se3.hpp"
+#include "common/model/robot_model.hpp"
+#include "common/math/se3.hpp"
 
 #include <Eigen/Core>
 

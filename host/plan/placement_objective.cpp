@@ -1,8 +1,8 @@
 #include "host/plan/placement_objective.hpp"
 
-#include "common/jacobian.hpp"
-#include "common/opw_kinematics.hpp"
-#include "common/workpiece.hpp"
+#include "common/math/jacobian.hpp"
+#include "common/math/opw_kinematics.hpp"
+#include "common/model/workpiece.hpp"
 #include "host/plan/cell_motion.hpp"
 #include "host/plan/placement_measures.hpp"
 
@@ -116,9 +116,9 @@ PlacementScore PlacementObjective::raw(const Vec3& p) const {
 
   // DATBDMM over the transfer robots.
   const MassProperties mp = mass_properties(cell_.workpiece);
-  const auto transfer = cell_.indices(RobotRole::transfer);
+  const auto transfer = cell_.indices(RobotRole::kTransfer);
   std::vector<Mat36> jac(transfer.size());
-  double agg = cell_.planner.datbdmm_aggregate == Aggregate::min ? std::numeric_limits<double>::infinity() : 0.0;
+  double agg = cell_.planner.datbdmm_aggregate == Aggregate::kMin ? std::numeric_limits<double>::infinity() : 0.0;
   for (std::size_t k = 0; k < states.size(); ++k) {
     const PointMotion com = body_point_motion(states[k], mp.com);
     for (std::size_t a = 0; a < transfer.size(); ++a) {
@@ -129,7 +129,7 @@ PlacementScore PlacementObjective::raw(const Vec3& p) const {
     const double speed = com.v.norm();  // m per rad of theta (theta rate 1)
     const double d = speed > 1e-3 ? directional_manipulability(jac, com.v / speed)
                                   : worst_direction_manipulability(jac);
-    if (cell_.planner.datbdmm_aggregate == Aggregate::min) agg = std::min(agg, d);
+    if (cell_.planner.datbdmm_aggregate == Aggregate::kMin) agg = std::min(agg, d);
     else agg += d / static_cast<double>(states.size());
   }
   s.datbdmm = agg;
@@ -137,7 +137,7 @@ PlacementScore PlacementObjective::raw(const Vec3& p) const {
   // FM: torch rotations at every fourth sample.
   const FmGrid& g = cell_.planner.fm;
   int reachable = 0, total = 0;
-  for (const auto w : cell_.indices(RobotRole::welding)) {
+  for (const auto w : cell_.indices(RobotRole::kWelding)) {
     const CellRobot& robot = cell_.robots[w];
     for (std::size_t k = 0; k < states.size(); k += 4) {
       for (int ia = 0; ia < g.alpha_count; ++ia) {

@@ -1,6 +1,6 @@
 #pragma once
-// The objective of the initial-welding-position search (paper Eq. 1, 2; SPEC section 3,
-// step 1), f(p) = (k_dm DATBDMM_n + k_fm FM) / (k_gje GJE_n), for the position p of frame o.
+// The objective of the initial-welding-position search (paper Eq. 1, 2; Section 3.2,
+// first step), f(p) = (k_dm DATBDMM_n + k_fm FM) / (k_gje GJE_n), for the position p of frame o.
 //
 // Each evaluation samples the weld at `evaluation_samples` values of theta spread over the
 // cell's segments (pure kinematics, no time law), solves every robot's IK along them with one
@@ -19,7 +19,7 @@
 // see exactly the same function. An infeasible p (a robot without IK on one branch along the
 // whole weld, or within the singularity margins) scores 0.
 
-#include "common/cell_model.hpp"
+#include "common/model/cell_model.hpp"
 #include "host/plan/joint_tracker.hpp"
 #include "host/plan/seam.hpp"
 

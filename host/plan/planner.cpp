@@ -1,7 +1,7 @@
 #include "host/plan/planner.hpp"
 
-#include "common/opw_kinematics.hpp"
-#include "common/workpiece.hpp"
+#include "common/math/opw_kinematics.hpp"
+#include "common/model/workpiece.hpp"
 #include "host/map/cell_check.hpp"
 #include "host/map/reachability.hpp"
 #include "host/plan/cell_motion.hpp"
@@ -79,7 +79,7 @@ void add_object_hold(Timeline& tl, const ObjectSample& at, std::size_t n) {
 }
 
 double approach_distance(const CellRobot& r) {
-  return r.role == RobotRole::transfer ? kApproachDistanceTransfer : kApproachDistanceTorch;
+  return r.role == RobotRole::kTransfer ? kApproachDistanceTransfer : kApproachDistanceTorch;
 }
 
 // Straight move along the tool's -z from `at` (solution q_at) by `dist`: joint samples from the
@@ -158,64 +158,88 @@ void install_collision_check(const CellModel& cell, const PlanOptions& opt, Plac
   });
 }
 
-}  // namespace
+// The stages of plan_job, in the order it runs them. Each throws PlanError (with rep.failure
+// set) where the plan is infeasible.
 
-Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
-  rep = PlanReport{};
-  const double dt = cell.planner.controller_period;
-  const std::size_t nr = cell.robots.size();
-  const Seam seam = cell_seam(cell);
-  const SingularityMargins margins = cell_margins(cell);
+/// What the stages after the search share: the inputs, the report they fill, and what
+/// plan_job derives from the cell once.
+struct PlanContext {
+  const CellModel& cell;
+  const PlanOptions& opt;
+  PlanReport& rep;
+  double dt;       // s, controller period
+  std::size_t nr;  // robots
+  Seam seam;
+  SingularityMargins margins;
+};
 
-  // 1. Initial welding position.
+/// Stage 4's timeline of the whole job, with the sample indices the events need.
+struct Phases {
+  Timeline tl;
+  std::size_t approach_len = 0;  // the grasp's first sample
+  std::size_t weld_begin = 0;
+  std::size_t weld_end = 0;     // one past the weld's last sample
+  std::size_t release_end = 0;  // one past the release's last sample
+};
+
+/// Stage 1: the initial welding position p (given, or by the grid or the genetic search), and
+/// its score in the report.
+Vec3 initial_position(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
   Vec3 p;
-  {
-    PlacementObjective objective(cell);
-    if (!opt.position && opt.reachability_filter) install_reachability_filter(cell, opt, objective, rep);
-    if (!opt.position && opt.collision_map != nullptr) install_collision_check(cell, opt, objective, rep);
-    if (opt.position) {
-      p = *opt.position;
-      rep.evaluations = 1;
+  PlacementObjective objective(cell);
+  if (!opt.position && opt.reachability_filter) install_reachability_filter(cell, opt, objective, rep);
+  if (!opt.position && opt.collision_map != nullptr) install_collision_check(cell, opt, objective, rep);
+  if (opt.position) {
+    p = *opt.position;
+    rep.evaluations = 1;
+  } else {
+    SearchBox box{cell.planner.box.min, cell.planner.box.max};
+    SearchResult sr;
+    if (opt.grid > 0) {
+      sr = grid_search(objective, box, opt.grid, opt.progress);
     } else {
-      SearchBox box{cell.planner.box.min, cell.planner.box.max};
-      SearchResult sr;
-      if (opt.grid > 0) {
-        sr = grid_search(objective, box, opt.grid, opt.progress);
-      } else {
-        GaOptions ga;
-        ga.population = cell.planner.ga.population;
-        ga.generations = cell.planner.ga.generations;
-        ga.crossover_rate = cell.planner.ga.crossover;
-        ga.mutation_rate = cell.planner.ga.mutation;
-        ga.seed = opt.seed.value_or(cell.planner.ga.seed);
-        sr = genetic_search(objective, box, ga, opt.progress);
-      }
-      p = sr.best;
-      rep.evaluations = sr.evaluations;
-      objective.set_filter({});  // the final score below is the full evaluation
-      rep.search_curve = sr.best_per_generation;
+      GaOptions ga;
+      ga.population = cell.planner.ga.population;
+      ga.generations = cell.planner.ga.generations;
+      ga.crossover_rate = cell.planner.ga.crossover;
+      ga.mutation_rate = cell.planner.ga.mutation;
+      ga.seed = opt.seed.value_or(cell.planner.ga.seed);
+      sr = genetic_search(objective, box, ga, opt.progress);
     }
-    const PlacementScore sc = objective.score(p);
-    rep.initial_position = p;
-    rep.objective = sc.objective;
-    rep.datbdmm = sc.datbdmm;
-    rep.fm = sc.fm;
-    rep.gje = sc.gje;
-    if (!sc.feasible) {
-      PlanFailure f{sc.robot, "initial position search", sc.sample, sc.joint, sc.reason};
-      if (rep.collision_rejected > 0) {
-        f.constraint += "; no clear position either: " + std::to_string(rep.collision_rejected) + " of " +
-                        std::to_string(rep.evaluations) + " evaluated positions collide (first: " +
-                        rep.collision_example + ")";
-      }
-      rep.failure = f;
-      throw PlanError(f);
-    }
+    p = sr.best;
+    rep.evaluations = sr.evaluations;
+    objective.set_filter({});  // the final score below is the full evaluation
+    rep.search_curve = sr.best_per_generation;
   }
+  const PlacementScore sc = objective.score(p);
+  rep.initial_position = p;
+  rep.objective = sc.objective;
+  rep.datbdmm = sc.datbdmm;
+  rep.fm = sc.fm;
+  rep.gje = sc.gje;
+  if (!sc.feasible) {
+    PlanFailure f{sc.robot, "initial position search", sc.sample, sc.joint, sc.reason};
+    if (rep.collision_rejected > 0) {
+      f.constraint += "; no clear position either: " + std::to_string(rep.collision_rejected) + " of " +
+                      std::to_string(rep.evaluations) + " evaluated positions collide (first: " +
+                      rep.collision_example + ")";
+    }
+    rep.failure = f;
+    throw PlanError(f);
+  }
+  return p;
+}
 
-  // 2-3. Weld: object trajectory and joint trajectories; slow down until the joints keep up.
-  WeldTrajectory weld;
-  std::vector<std::vector<Joints>> weld_q(nr);
+/// Stages 2-3: the weld's object trajectory and every robot's joints along it, slowed down
+/// until the joints keep up (the factor goes to rep.speed_stretch).
+void plan_weld_motion(const PlanContext& pc, const Vec3& p, WeldTrajectory& weld,
+                      std::vector<std::vector<Joints>>& weld_q) {
+  const CellModel& cell = pc.cell;
+  PlanReport& rep = pc.rep;
+  const double dt = pc.dt;
+  const std::size_t nr = pc.nr;
+  const Seam& seam = pc.seam;
+  const SingularityMargins& margins = pc.margins;
   double stretch = 1.0;
   for (int attempt = 0;; ++attempt) {
     WeldMotionParams mp = weld_motion_params(cell, seam, p);
@@ -263,9 +287,20 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
     stretch *= kStretchStep;
   }
   rep.speed_stretch = stretch;
+}
 
-  // 4. Phases around the weld.
-  Timeline tl;
+/// Stage 4: the phases around the weld, home to home, on one timeline (the moves go to
+/// rep.moves).
+Phases plan_phases(const PlanContext& pc, const WeldTrajectory& weld,
+                   const std::vector<std::vector<Joints>>& weld_q) {
+  const CellModel& cell = pc.cell;
+  const PlanOptions& opt = pc.opt;
+  PlanReport& rep = pc.rep;
+  const double dt = pc.dt;
+  const std::size_t nr = pc.nr;
+  const SingularityMargins& margins = pc.margins;
+  Phases ph;
+  Timeline& tl = ph.tl;
   tl.q.resize(nr);
   const ObjectSample& first = weld.samples.front();
   const ObjectSample& last = weld.samples.back();
@@ -330,24 +365,22 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
   for (auto& q : tl.q) hold_until(q, retreat_end + 1);
   add_object_hold(tl, last, retreat_end + 1);
   tl.phases.push_back({"retreat", release_end, retreat_end});
+  ph.approach_len = approach_len;
+  ph.weld_begin = weld_begin;
+  ph.weld_end = weld_end;
+  ph.release_end = release_end;
+  return ph;
+}
 
-  // 5. The job.
-  const std::size_t ns = tl.object.size();
-  const MassProperties mass = mass_properties(cell.workpiece);
-  Job job;
-  job.header.cell_name = cell.name;
-  job.header.created_by = "coweld 0.1.0 plan";
-  job.header.period = dt;
-  job.header.planner_seed = opt.seed.value_or(cell.planner.ga.seed);
-  job.object.mass = mass.mass;
-  job.object.com = mass.com;
-  job.object.inertia = mass.inertia;
-  const auto transfer = cell.indices(RobotRole::transfer);
+/// Stage 5, the job's robots: names, roles, frames, limits, internal wrenches.
+void add_job_robots(Job& job, const CellModel& cell, const MassProperties& mass,
+                    const std::vector<std::size_t>& transfer) {
+  const std::size_t nr = cell.robots.size();
   for (std::size_t r = 0; r < nr; ++r) {
     const CellRobot& robot = cell.robots[r];
     JobRobot jr;
     jr.name = robot.name;
-    jr.role = robot.role == RobotRole::transfer ? JobRole::transfer : JobRole::welding;
+    jr.role = robot.role == RobotRole::kTransfer ? JobRole::kTransfer : JobRole::kWelding;
     jr.model = robot.model.name;
     jr.base = to_job_pose(robot.base);
     jr.tool = to_job_pose(robot.model.tool);
@@ -361,10 +394,13 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
     if (robot.grasp && !transfer.empty() && r != transfer.back()) jr.desired_internal = cell.control.desired_internal_wrench;
     job.robots.push_back(std::move(jr));
   }
-  const ControlSettings& c = cell.control;
-  job.control.mode = c.controller == ControllerKind::adaptive ? JobControllerMode::adaptive
-                     : c.controller == ControllerKind::constant ? JobControllerMode::constant
-                                                                : JobControllerMode::none;
+}
+
+/// Stage 5, the job's controller settings, from the cell's.
+void set_job_control(Job& job, const ControlSettings& c) {
+  job.control.mode = c.controller == ControllerKind::kAdaptive ? JobControllerMode::kAdaptive
+                     : c.controller == ControllerKind::kConstant ? JobControllerMode::kConstant
+                                                                : JobControllerMode::kNone;
   job.control.lambda = c.lambda;
   job.control.sigma = c.sigma;
   job.control.m = c.M;
@@ -380,7 +416,13 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
     job.control.internal_wave_fraction = h > 0.0 ? std::min(1.0, c.internal_wave_amplitude.norm() / h) : 0.0;
     job.control.internal_wave_frequency = c.internal_wave_frequency;
   }
+}
 
+/// Stage 5, the job's samples: time, theta, the object's state and every robot's joints.
+void add_job_samples(Job& job, const CellModel& cell, const Timeline& tl, const MassProperties& mass,
+                     double dt) {
+  const std::size_t nr = cell.robots.size();
+  const std::size_t ns = tl.object.size();
   job.samples.resize(ns);
   for (std::size_t k = 0; k < ns; ++k) {
     JobSample& s = job.samples[k];
@@ -400,26 +442,78 @@ Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
       rs.tool = to_job_pose(tool_pose(cell.robots[r].model, q[k]));
     }
   }
+}
+
+/// Stage 5, the job's events (grasp, segments and arc, release), sorted by sample.
+void add_job_events(Job& job, const WeldTrajectory& weld, const Phases& ph,
+                    const std::vector<std::size_t>& transfer) {
+  const std::size_t approach_len = ph.approach_len;
+  const std::size_t weld_begin = ph.weld_begin;
+  const std::size_t release_end = ph.release_end;
   auto add_event = [&](std::size_t sample, JobEventKind kind, std::uint16_t robot) {
     job.events.push_back({static_cast<std::uint32_t>(sample), kind, robot});
   };
-  for (const auto r : transfer) add_event(approach_len, JobEventKind::grasp, static_cast<std::uint16_t>(r));
+  for (const auto r : transfer) add_event(approach_len, JobEventKind::kGrasp, static_cast<std::uint16_t>(r));
   // Arc on for each segment, off for each repositioning move between them.
   for (std::size_t i = 0; i < weld.segment_ranges.size(); ++i) {
-    add_event(weld_begin + weld.segment_ranges[i].first, JobEventKind::segment_start, kJobNoRobot);
-    add_event(weld_begin + weld.segment_ranges[i].first, JobEventKind::arc_on, kJobNoRobot);
-    add_event(weld_begin + weld.segment_ranges[i].second, JobEventKind::arc_off, kJobNoRobot);
-    add_event(weld_begin + weld.segment_ranges[i].second, JobEventKind::segment_end, kJobNoRobot);
+    add_event(weld_begin + weld.segment_ranges[i].first, JobEventKind::kSegmentStart, kJobNoRobot);
+    add_event(weld_begin + weld.segment_ranges[i].first, JobEventKind::kArcOn, kJobNoRobot);
+    add_event(weld_begin + weld.segment_ranges[i].second, JobEventKind::kArcOff, kJobNoRobot);
+    add_event(weld_begin + weld.segment_ranges[i].second, JobEventKind::kSegmentEnd, kJobNoRobot);
   }
-  for (const auto r : transfer) add_event(release_end - 1, JobEventKind::release, static_cast<std::uint16_t>(r));
+  for (const auto r : transfer) add_event(release_end - 1, JobEventKind::kRelease, static_cast<std::uint16_t>(r));
   std::stable_sort(job.events.begin(), job.events.end(),
                    [](const JobEvent& a, const JobEvent& b) { return a.sample < b.sample; });
+}
 
+/// Stage 5: the job from the timeline: header, object, robots, control, samples, events.
+Job make_job(const PlanContext& pc, const WeldTrajectory& weld, const Phases& ph) {
+  const CellModel& cell = pc.cell;
+  const PlanOptions& opt = pc.opt;
+  const double dt = pc.dt;
+  const MassProperties mass = mass_properties(cell.workpiece);
+  Job job;
+  job.header.cell_name = cell.name;
+  job.header.created_by = "coweld 0.1.0 plan";
+  job.header.period = dt;
+  job.header.planner_seed = opt.seed.value_or(cell.planner.ga.seed);
+  job.object.mass = mass.mass;
+  job.object.com = mass.com;
+  job.object.inertia = mass.inertia;
+  const auto transfer = cell.indices(RobotRole::kTransfer);
+  add_job_robots(job, cell, mass, transfer);
+  set_job_control(job, cell.control);
+  add_job_samples(job, cell, ph.tl, mass, dt);
+  add_job_events(job, weld, ph, transfer);
+  return job;
+}
+
+}  // namespace
+
+Job plan_job(const CellModel& cell, const PlanOptions& opt, PlanReport& rep) {
+  rep = PlanReport{};
+  const PlanContext pc{cell, opt, rep, cell.planner.controller_period, cell.robots.size(), cell_seam(cell),
+                       cell_margins(cell)};
+
+  // 1. Initial welding position.
+  const Vec3 p = initial_position(cell, opt, rep);
+
+  // 2-3. Weld: object trajectory and joint trajectories; slow down until the joints keep up.
+  WeldTrajectory weld;
+  std::vector<std::vector<Joints>> weld_q(pc.nr);
+  plan_weld_motion(pc, p, weld, weld_q);
+
+  // 4. Phases around the weld.
+  const Phases ph = plan_phases(pc, weld, weld_q);
+
+  // 5. The job.
+  Job job = make_job(pc, weld, ph);
+  const std::size_t ns = ph.tl.object.size();
   rep.feasible = true;
   rep.samples = ns;
-  rep.duration = static_cast<double>(ns - 1) * dt;
-  rep.weld_duration = static_cast<double>(weld_end - weld_begin) * dt;
-  rep.phases = tl.phases;
+  rep.duration = static_cast<double>(ns - 1) * pc.dt;
+  rep.weld_duration = static_cast<double>(ph.weld_end - ph.weld_begin) * pc.dt;
+  rep.phases = ph.tl.phases;
   return job;
 }
 

@@ -1,5 +1,5 @@
 #pragma once
-// The hierarchical planner (paper Section 3.2; SPEC section 3): from a cell to a job.
+// The hierarchical planner (paper Section 3.2, its three steps): from a cell to a job.
 //   1. the initial welding position p by the genetic search (or a given p, or the grid);
 //   2. the object's trajectory (boat posture, time law, segments with repositioning);
 //   3. every robot's tool targets through the closed-chain constraints (Eq. 9-12) and joint
@@ -11,8 +11,8 @@
 //      then a joint move home). The workpiece sits in its fixture at the start pose before the
 //      grasp and after the release.
 
-#include "common/cell_model.hpp"
-#include "common/job.hpp"
+#include "common/model/cell_model.hpp"
+#include "common/job/job.hpp"
 #include "host/map/cell_map.hpp"
 #include "host/plan/genetic_search.hpp"
 

@@ -1,5 +1,5 @@
 #pragma once
-// Saddle seam of a pipe-to-pipe (set-on) joint (paper Eq. 3, 4; SPEC.md section 2).
+// Saddle seam of a pipe-to-pipe (set-on) joint (paper Eq. 3, 4; Section 3.2).
 //
 // Object frame o: origin at the intersection of the pipe centre lines, x_o along the lower
 // pipe Ra (radius R), z_o along the upper pipe Rb (radius r), r <= R. With
@@ -16,7 +16,7 @@
 //
 // All evaluation functions are pure and noexcept; only the constructor throws.
 
-#include "common/se3.hpp"
+#include "common/math/se3.hpp"
 
 namespace coweld {
 

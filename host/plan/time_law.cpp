@@ -23,14 +23,14 @@ double reachable_peak_speed(double len, double a, double j) {
 }  // namespace
 
 TimeLawKind parse_time_law(std::string_view name) {
-  if (name == "uniform-theta") return TimeLawKind::UniformTheta;
-  if (name == "constant-travel-speed") return TimeLawKind::ConstantTravelSpeed;
+  if (name == "uniform-theta") return TimeLawKind::kUniformTheta;
+  if (name == "constant-travel-speed") return TimeLawKind::kConstantTravelSpeed;
   throw std::invalid_argument("time law must be 'uniform-theta' or 'constant-travel-speed', not '" +
                               std::string(name) + "'");
 }
 
 std::string_view to_string(TimeLawKind k) noexcept {
-  return k == TimeLawKind::UniformTheta ? "uniform-theta" : "constant-travel-speed";
+  return k == TimeLawKind::kUniformTheta ? "uniform-theta" : "constant-travel-speed";
 }
 
 SCurve::SCurve(double length, const SCurveLimits& limits) : length_(length), limits_(limits) {

@@ -1,5 +1,5 @@
 #pragma once
-// Time laws along a path (SPEC.md section 3, Step 2): a jerk-limited, rest-to-rest,
+// Time laws along a path (object_trajectory.hpp uses them): a jerk-limited, rest-to-rest,
 // symmetric 7-segment S-curve s(t) over a path of given length, with |s_dot| <= v_max,
 // |s_ddot| <= a_max and |jerk| <= j_max. The path variable is theta - theta0 (rad) for
 // `uniform-theta` and the seam arc length (m) for `constant-travel-speed`; the limits are in
@@ -14,7 +14,7 @@
 
 namespace coweld {
 
-enum class TimeLawKind { UniformTheta, ConstantTravelSpeed };
+enum class TimeLawKind { kUniformTheta, kConstantTravelSpeed };
 
 /// "uniform-theta" | "constant-travel-speed"; throws std::invalid_argument otherwise.
 TimeLawKind parse_time_law(std::string_view name);

@@ -11,14 +11,14 @@ namespace coweld::sim {
 std::vector<PlantUnknown> present_unknowns(const CellModel& cell) {
   const SimSettings& s = cell.sim;
   std::vector<PlantUnknown> out;
-  if (!s.ft.noise.isZero(0.0)) out.push_back(PlantUnknown::sensor_noise);
-  if (!s.ft.bias.isZero(0.0)) out.push_back(PlantUnknown::sensor_bias);
+  if (!s.ft.noise.isZero(0.0)) out.push_back(PlantUnknown::kSensorNoise);
+  if (!s.ft.bias.isZero(0.0)) out.push_back(PlantUnknown::kSensorBias);
   const auto any_base = [&](auto pred) { return std::any_of(s.base_errors.begin(), s.base_errors.end(), pred); };
-  if (any_base([](const BaseError& e) { return !e.error.translation().isZero(0.0); })) out.push_back(PlantUnknown::base_offset);
-  if (any_base([](const BaseError& e) { return !e.error.linear().isIdentity(0.0); })) out.push_back(PlantUnknown::base_rotation);
+  if (any_base([](const BaseError& e) { return !e.error.translation().isZero(0.0); })) out.push_back(PlantUnknown::kBaseOffset);
+  if (any_base([](const BaseError& e) { return !e.error.linear().isIdentity(0.0); })) out.push_back(PlantUnknown::kBaseRotation);
   const Disturbance& d = s.disturbance;
-  if (!d.step_force.isZero(0.0) || !d.wave_amplitude.isZero(0.0)) out.push_back(PlantUnknown::disturbance);
-  if (s.encoder_resolution > 0.0) out.push_back(PlantUnknown::quantisation);
+  if (!d.step_force.isZero(0.0) || !d.wave_amplitude.isZero(0.0)) out.push_back(PlantUnknown::kDisturbance);
+  if (s.encoder_resolution > 0.0) out.push_back(PlantUnknown::kQuantisation);
   return out;
 }
 
@@ -52,7 +52,7 @@ std::vector<BreakdownRow> error_breakdown(const CellModel& cell, const Job& job,
         BreakdownRow& row = rows[k / 2];
         SimOptions o = options;
         o.keep_series = false;
-        o.controller = (k % 2 == 0) ? Controller::constant : Controller::adaptive;
+        o.controller = (k % 2 == 0) ? Controller::kConstant : Controller::kAdaptive;
         const SimMetrics m = run_sim(without_unknowns(cell, row.removed), job, o).metrics;
         (k % 2 == 0 ? row.constant : row.adaptive) = m;
       } catch (...) {

@@ -5,11 +5,11 @@
 //
 // Read it like this: an unknown whose removal lowers both controllers' error alike limits the
 // plant (sensor, calibration); the error left when everything is removed is the law's own
-// (the lag of constant impedance, B v and B r / k in SPEC 6, that the adaptive term integrates
-// away). The paper's ordering constant > adaptive shows where that part is not drowned.
+// (the lag of constant impedance, B v and B r / k (impedance.hpp), that the adaptive term
+// integrates away). The paper's ordering constant > adaptive shows where that part is not drowned.
 
-#include "common/cell_model.hpp"
-#include "common/job.hpp"
+#include "common/model/cell_model.hpp"
+#include "common/job/job.hpp"
 #include "host/sim/plant_unknowns.hpp"
 #include "host/sim/sim_runner.hpp"
 

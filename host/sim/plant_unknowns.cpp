@@ -6,20 +6,20 @@
 namespace coweld::sim {
 
 const std::vector<PlantUnknown>& all_plant_unknowns() {
-  static const std::vector<PlantUnknown> all{PlantUnknown::sensor_noise,  PlantUnknown::sensor_bias,
-                                             PlantUnknown::base_offset,   PlantUnknown::base_rotation,
-                                             PlantUnknown::disturbance,   PlantUnknown::quantisation};
+  static const std::vector<PlantUnknown> all{PlantUnknown::kSensorNoise,  PlantUnknown::kSensorBias,
+                                             PlantUnknown::kBaseOffset,   PlantUnknown::kBaseRotation,
+                                             PlantUnknown::kDisturbance,   PlantUnknown::kQuantisation};
   return all;
 }
 
 const char* to_string(PlantUnknown u) noexcept {
   switch (u) {
-    case PlantUnknown::sensor_noise: return "noise";
-    case PlantUnknown::sensor_bias: return "bias";
-    case PlantUnknown::base_offset: return "base-offset";
-    case PlantUnknown::base_rotation: return "base-rotation";
-    case PlantUnknown::disturbance: return "disturbance";
-    case PlantUnknown::quantisation: return "quantisation";
+    case PlantUnknown::kSensorNoise: return "noise";
+    case PlantUnknown::kSensorBias: return "bias";
+    case PlantUnknown::kBaseOffset: return "base-offset";
+    case PlantUnknown::kBaseRotation: return "base-rotation";
+    case PlantUnknown::kDisturbance: return "disturbance";
+    case PlantUnknown::kQuantisation: return "quantisation";
   }
   return "?";
 }
@@ -61,16 +61,16 @@ CellModel without_unknowns(CellModel cell, const std::vector<PlantUnknown>& unkn
   SimSettings& sim = cell.sim;
   for (const PlantUnknown u : unknowns) {
     switch (u) {
-      case PlantUnknown::sensor_noise: sim.ft.noise.setZero(); break;
-      case PlantUnknown::sensor_bias: sim.ft.bias.setZero(); break;
-      case PlantUnknown::base_offset:
+      case PlantUnknown::kSensorNoise: sim.ft.noise.setZero(); break;
+      case PlantUnknown::kSensorBias: sim.ft.bias.setZero(); break;
+      case PlantUnknown::kBaseOffset:
         for (BaseError& e : sim.base_errors) e.error.translation().setZero();
         break;
-      case PlantUnknown::base_rotation:
+      case PlantUnknown::kBaseRotation:
         for (BaseError& e : sim.base_errors) e.error.linear().setIdentity();
         break;
-      case PlantUnknown::disturbance: sim.disturbance = Disturbance{}; break;
-      case PlantUnknown::quantisation: sim.encoder_resolution = 0.0; break;
+      case PlantUnknown::kDisturbance: sim.disturbance = Disturbance{}; break;
+      case PlantUnknown::kQuantisation: sim.encoder_resolution = 0.0; break;
     }
   }
   return cell;

@@ -1,5 +1,5 @@
 #pragma once
-// What the simulated plant hides from the controller (SPEC section 6), by name, and a cell
+// What the simulated plant hides from the controller (board/sim/cell_plant.hpp), by name, and a cell
 // with some of them taken away. `coweld sim --without` and `--breakdown` use it to show what
 // limits a cell's force and torch accuracy: the sensors, the calibration or the control law.
 //
@@ -7,7 +7,7 @@
 // faster than its own bandwidth, nor see a frame error, so an unknown whose removal changes
 // every controller's figure alike is the plant's, not the law's.
 
-#include "common/cell_model.hpp"
+#include "common/model/cell_model.hpp"
 
 #include <string>
 #include <string_view>
@@ -16,13 +16,13 @@
 namespace coweld::sim {
 
 enum class PlantUnknown {
-  sensor_noise,   // noise: F/T sensor noise
-  sensor_bias,    // bias: F/T sensor offsets (the controller tares them before the grasp)
-  base_offset,    // base-offset: translation of every robot's base calibration error
-  base_rotation,  // base-rotation: rotation of every base calibration error (it also turns
+  kSensorNoise,   // noise: F/T sensor noise
+  kSensorBias,    // bias: F/T sensor offsets (the controller tares them before the grasp)
+  kBaseOffset,    // base-offset: translation of every robot's base calibration error
+  kBaseRotation,  // base-rotation: rotation of every base calibration error (it also turns
                   //   the robot's wrench reading into a wrong world frame)
-  disturbance,    // disturbance: the external force on the object
-  quantisation,   // quantisation: encoder counts (exact joint readings without it)
+  kDisturbance,    // disturbance: the external force on the object
+  kQuantisation,   // quantisation: encoder counts (exact joint readings without it)
 };
 
 /// Every unknown, in the order above.

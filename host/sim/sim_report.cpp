@@ -63,8 +63,8 @@ std::vector<fs::path> write_sim_report(const SimResult& r, const fs::path& dir) 
   const std::size_t dev = com + 9;
   const std::size_t torch = dev + 3 * n;
   const std::size_t dist = torch + 5;
-  const std::string c = r.metrics.controller == Controller::adaptive ? "adaptive"
-                        : r.metrics.controller == Controller::constant ? "constant" : "none";
+  const std::string c = r.metrics.controller == Controller::kAdaptive ? "adaptive"
+                        : r.metrics.controller == Controller::kConstant ? "constant" : "none";
   std::ofstream gp(dir / "plots.gp");
   gp << "set datafile separator ','\nset terminal pngcairo size 1000,600 noenhanced\nset grid\nset key outside\n"
      << "set xlabel 't (s)'\n";

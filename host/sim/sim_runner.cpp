@@ -2,10 +2,10 @@
 
 #include "board/sim/cell_plant.hpp"
 #include "board/sim/sim_cell_board.hpp"
-#include "common/grip_matrix.hpp"
-#include "common/internal_force_profile.hpp"
-#include "common/opw_kinematics.hpp"
-#include "firmware/control_pipeline.hpp"
+#include "common/control/grip_matrix.hpp"
+#include "common/control/internal_force_profile.hpp"
+#include "common/math/opw_kinematics.hpp"
+#include "common/control/control_pipeline.hpp"
 #include "host/plan/seam.hpp"
 #include "host/report/rms_max.hpp"
 
@@ -19,17 +19,17 @@
 namespace coweld::sim {
 
 Controller parse_controller(const std::string& name) {
-  if (name == "none") return Controller::none;
-  if (name == "constant") return Controller::constant;
-  if (name == "adaptive") return Controller::adaptive;
+  if (name == "none") return Controller::kNone;
+  if (name == "constant") return Controller::kConstant;
+  if (name == "adaptive") return Controller::kAdaptive;
   throw std::invalid_argument("unknown controller '" + name + "' (expected none, constant or adaptive)");
 }
 
 const char* to_string(Controller c) noexcept {
   switch (c) {
-    case Controller::none: return "none";
-    case Controller::constant: return "constant";
-    case Controller::adaptive: return "adaptive";
+    case Controller::kNone: return "none";
+    case Controller::kConstant: return "constant";
+    case Controller::kAdaptive: return "adaptive";
   }
   return "?";
 }
@@ -40,18 +40,18 @@ constexpr double kTareTime = 0.2;          // s of unloaded readings averaged be
 
 Controller from_job(JobControllerMode m) {
   switch (m) {
-    case JobControllerMode::none: return Controller::none;
-    case JobControllerMode::constant: return Controller::constant;
-    case JobControllerMode::adaptive: return Controller::adaptive;
+    case JobControllerMode::kNone: return Controller::kNone;
+    case JobControllerMode::kConstant: return Controller::kConstant;
+    case JobControllerMode::kAdaptive: return Controller::kAdaptive;
   }
-  return Controller::adaptive;
+  return Controller::kAdaptive;
 }
 
 ImpedanceMode to_mode(Controller c) {
   switch (c) {
-    case Controller::none: return ImpedanceMode::kNone;
-    case Controller::constant: return ImpedanceMode::kConstant;
-    case Controller::adaptive: return ImpedanceMode::kAdaptive;
+    case Controller::kNone: return ImpedanceMode::kNone;
+    case Controller::kConstant: return ImpedanceMode::kConstant;
+    case Controller::kAdaptive: return ImpedanceMode::kAdaptive;
   }
   return ImpedanceMode::kAdaptive;
 }
@@ -88,7 +88,7 @@ PipelineConfig pipeline_config(const CellModel& cell, const Job& job, Controller
     PipelineRobot& pr = cfg.robots[r];
     pr.model = &cr->model;
     pr.base = to_pose(job.robots[r].base);
-    pr.transfer = job.robots[r].role == JobRole::transfer;
+    pr.transfer = job.robots[r].role == JobRole::kTransfer;
     if (pr.transfer) {
       if (!cr->grasp) throw std::runtime_error("transfer robot " + cr->name + " has no grasp in the cell");
       pr.transfer_index = static_cast<int>(transfer.size());
@@ -119,7 +119,13 @@ void set_planned_motion(const JobSample& s, PipelineSetpoint& sp) noexcept {
   for (std::size_t r = 0; r < s.robots.size() && r < sp.q_plan.size(); ++r) sp.q_plan[r] = s.robots[r].q;
 }
 
-SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) {
+namespace {
+
+// The stages of run_sim: the setup (robots, plant, phases), then per cycle the events, the
+// controller's cycle, the ground truth and its metrics.
+
+/// Setup: the job's own checks, then the cell's robot for each job robot (by name).
+std::vector<const CellRobot*> match_robots(const CellModel& cell, const Job& job) {
   if (job.samples.empty()) throw std::runtime_error("job has no samples");
   const std::size_t nr = job.robots.size();
   if (nr > static_cast<std::size_t>(kMaxCellRobots)) throw std::runtime_error("job has too many robots for the controller");
@@ -130,13 +136,16 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
       throw std::runtime_error("job robot '" + job.robots[r].name + "' is not in cell '" + cell.name + "'");
     }
   }
-  const double dt = job.header.period;
-  const Controller controller = opt.controller.value_or(from_job(job.control.mode));
+  return cr;
+}
 
-  // The plant: real bases carry the hidden calibration errors.
+/// Setup, the plant's robots: real bases with the cell's hidden calibration errors (and in
+/// `transfer` the indices of the transfer robots).
+std::vector<PlantRobotSetup> plant_robots(const CellModel& cell, const Job& job, const std::vector<const CellRobot*>& cr,
+                                          std::vector<std::size_t>& transfer) {
+  const std::size_t nr = job.robots.size();
   std::vector<PlantRobotSetup> setups;
   std::vector<int> transfer_of(nr, -1);
-  std::vector<std::size_t> transfer;
   for (std::size_t r = 0; r < nr; ++r) {
     PlantRobotSetup s;
     s.model = cr[r]->model;
@@ -145,7 +154,7 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
       if (be.robot == cr[r]->name) s.real_base = s.real_base * be.error;
     }
     s.q0 = job.samples.front().robots[r].q;
-    s.has_ft_sensor = job.robots[r].role == JobRole::transfer;
+    s.has_ft_sensor = job.robots[r].role == JobRole::kTransfer;
     if (s.has_ft_sensor) {
       if (!cr[r]->grasp) throw std::runtime_error("transfer robot " + cr[r]->name + " has no grasp in the cell");
       s.grip_in_object = cr[r]->grasp->tcp_in_object;
@@ -154,67 +163,73 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
     }
     setups.push_back(std::move(s));
   }
-  const std::size_t nt = transfer.size();
-  PlantConfig pc = plant_config_from_cell(cell, dt, opt.substep);
-  pc.encoder_resolution = cell.sim.encoder_resolution;  // no drives here: the plant quantises
-  pc.object_mass = job.object.mass;
-  pc.object_com = job.object.com;
-  pc.object_inertia = job.object.inertia;
-  pc.object_pose0 = to_pose(job.samples.front().object.pose);
-  pc.seed = opt.seed.value_or(cell.sim.seed);
-  CellPlant plant(pc, setups);
+  return setups;
+}
 
-  // The controller: nominal bases, the job's gains.
-  const PipelineConfig cfg = pipeline_config(cell, job, controller);
-  ControlPipeline pipeline;
-  if (!pipeline.configure(cfg)) throw std::runtime_error("control pipeline rejected the job's configuration");
-  std::array<Joints, kMaxCellRobots> q0{};
-  for (std::size_t r = 0; r < nr; ++r) q0[r] = job.samples.front().robots[r].q;
-  pipeline.reset(q0);
-
-  // Phases from the events.
+/// Setup, the phases from the events: grasp, release and weld times, the internal force's
+/// ramp and wave.
+InternalForceProfile force_profile(const Job& job) {
   InternalForceProfile profile;
-  profile.grasp = event_time(job, JobEventKind::grasp, true);
-  profile.release = event_time(job, JobEventKind::release, false);
-  profile.weld_start = event_time(job, JobEventKind::arc_on, false);
-  profile.weld_end = event_time(job, JobEventKind::arc_off, true);
+  profile.grasp = event_time(job, JobEventKind::kGrasp, true);
+  profile.release = event_time(job, JobEventKind::kRelease, false);
+  profile.weld_start = event_time(job, JobEventKind::kArcOn, false);
+  profile.weld_end = event_time(job, JobEventKind::kArcOff, true);
   profile.ramp_time = job.control.internal_ramp_time;
   profile.wave_fraction = job.control.internal_wave_fraction;
   profile.wave_frequency = job.control.internal_wave_frequency;
   if (std::isnan(profile.grasp) || std::isnan(profile.release) || std::isnan(profile.weld_start)) {
     throw std::runtime_error("job has no grasp, arc_on or release event");
   }
-  const Seam seam(cell.workpiece.pipe_a.radius, cell.workpiece.pipe_b.radius);
+  return profile;
+}
 
-  // Metrics.
-  SimResult res;
-  SimMetrics& m = res.metrics;
-  m.controller = controller;
-  for (const auto r : transfer) m.transfer_names.push_back(job.robots[r].name);
-  std::vector<Accumulator> acc_int(nt), acc_ramp(nt);
-  Accumulator acc_ext, acc_dev, acc_torch, acc_angle;
-  std::vector<std::size_t> welders;
-  for (std::size_t r = 0; r < nr; ++r)
-    if (job.robots[r].role == JobRole::welding) welders.push_back(r);
+/// What run_sim sets up for the cycles: the inputs, the transfer and welding robots, the
+/// phases, the controller's configuration, the seam, the plant, the controller, the metrics.
+struct SimRun {
+  const CellModel& cell;
+  const Job& job;
+  const SimOptions& opt;
+  std::size_t nr;
+  std::size_t nt;  // transfer robots
+  double dt;
+  const std::vector<std::size_t>& transfer;
+  const std::vector<std::size_t>& welders;
+  const InternalForceProfile& profile;
+  const PipelineConfig& cfg;
+  const Seam& seam;
+  CellPlant& plant;
+  ControlPipeline& pipeline;
+  SimMetrics& m;
+};
 
-  PipelineSetpoint sp;
-  PipelineMeasurement meas;
-  PipelineOutput out;
-  std::vector<Vec6> last_ft(nr, Vec6::Zero()), tare(nr, Vec6::Zero()), tare_sum(nr, Vec6::Zero());
-  std::vector<long> tare_n(nr, 0);
-  std::size_t next_event = 0;
-  const auto wall0 = std::chrono::steady_clock::now();
-  for (std::size_t k = 0; k < job.samples.size(); ++k) {
-    const JobSample& s = job.samples[k];
+/// The cycles of a run: what they carry from one to the next (the controller's I/O, the F/T
+/// tare, the next event, the metrics' accumulators), and the stages of one cycle.
+struct SimLoop : SimRun {
+  explicit SimLoop(const SimRun& run)
+      : SimRun(run),
+        last_ft(nr, Vec6::Zero()),
+        tare(nr, Vec6::Zero()),
+        tare_sum(nr, Vec6::Zero()),
+        tare_n(nr, 0),
+        acc_int(nt),
+        acc_ramp(nt) {}
+
+  /// Cycle, first: the events at sample k.
+  void apply_events(std::size_t k) {
     // Events at this sample take effect before the cycle.
     while (next_event < job.events.size() && job.events[next_event].sample == k) {
       const JobEvent& e = job.events[next_event++];
-      if (e.kind == JobEventKind::grasp && e.robot < nr) plant.attach(e.robot);
-      if (e.kind == JobEventKind::release && e.robot < nr) {
+      if (e.kind == JobEventKind::kGrasp && e.robot < nr) plant.attach(e.robot);
+      if (e.kind == JobEventKind::kRelease && e.robot < nr) {
         plant.set_fixture(true);
         plant.release(e.robot);
       }
     }
+  }
+
+  /// Cycle, then: the controller's cycle on sample s (the measurements tared) and the plant's
+  /// step.
+  void control_cycle(const JobSample& s) {
     bool all_attached = nt > 0;
     for (const auto r : transfer) all_attached = all_attached && plant.attached(static_cast<int>(r));
     if (all_attached && plant.fixture() && s.t >= profile.grasp) plant.set_fixture(false);
@@ -241,7 +256,11 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
     for (std::size_t r = 0; r < nr; ++r) plant.command(static_cast<int>(r), out.q_cmd[r]);
     plant.advance(dt);
     ++m.cycles;
+  }
 
+  /// Cycle, then: the row of the ground truth after the cycle on sample k (the torch error
+  /// goes into its accumulators here).
+  SimSample ground_truth(std::size_t k, const JobSample& s) {
     // Ground truth at the end of the cycle against the setpoint of the next sample time.
     const std::size_t kn = std::min(k + 1, job.samples.size() - 1);
     const JobSample& sn = job.samples[kn];
@@ -302,6 +321,12 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
       acc_torch.add(row.torch_error.norm());
       acc_angle.add(row.torch_angle_error);
     }
+    return row;
+  }
+
+  /// Cycle, last: the row's force and deviation errors into the accumulators of the grasp
+  /// ramp and of the weld after its first second.
+  void accumulate(const SimSample& row) {
     if (row.closed_chain && row.t < profile.grasp + profile.ramp_time && !row.internal_error.empty()) {
       for (std::size_t a = 0; a < nt; ++a) acc_ramp[a].add(row.internal_error[a].norm());
     }
@@ -310,22 +335,89 @@ SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) 
       acc_ext.add(row.external_error.norm());
       acc_dev.add((row.com_true - row.com_planned).norm());
     }
+  }
+
+  /// After the last cycle: the force, deviation and torch metrics from the accumulators.
+  void finish() {
+    for (std::size_t a = 0; a < nt; ++a) {
+      m.internal_rms.push_back(acc_int[a].rms());
+      m.internal_max.push_back(acc_int[a].max);
+      m.internal_ramp_rms.push_back(acc_ramp[a].rms());
+      m.internal_ramp_max.push_back(acc_ramp[a].max);
+    }
+    m.external_rms = acc_ext.rms();
+    m.external_max = acc_ext.max;
+    m.object_deviation_max = acc_dev.max;
+    m.object_deviation_rms = acc_dev.rms();
+    m.torch_seam_error_max = acc_torch.max;
+    m.torch_seam_error_rms = acc_torch.rms();
+    m.torch_angle_error_max = acc_angle.max;
+  }
+
+  PipelineSetpoint sp;
+  PipelineMeasurement meas;
+  PipelineOutput out;
+  std::vector<Vec6> last_ft, tare, tare_sum;
+  std::vector<long> tare_n;
+  std::size_t next_event = 0;
+  std::vector<Accumulator> acc_int, acc_ramp;
+  Accumulator acc_ext, acc_dev, acc_torch, acc_angle;
+};
+
+}  // namespace
+
+SimResult run_sim(const CellModel& cell, const Job& job, const SimOptions& opt) {
+  const std::vector<const CellRobot*> cr = match_robots(cell, job);
+  const std::size_t nr = job.robots.size();
+  const double dt = job.header.period;
+  const Controller controller = opt.controller.value_or(from_job(job.control.mode));
+
+  // The plant: real bases carry the hidden calibration errors.
+  std::vector<std::size_t> transfer;
+  const std::vector<PlantRobotSetup> setups = plant_robots(cell, job, cr, transfer);
+  const std::size_t nt = transfer.size();
+  PlantConfig pc = plant_config_from_cell(cell, dt, opt.substep);
+  pc.encoder_resolution = cell.sim.encoder_resolution;  // no drives here: the plant quantises
+  pc.object_mass = job.object.mass;
+  pc.object_com = job.object.com;
+  pc.object_inertia = job.object.inertia;
+  pc.object_pose0 = to_pose(job.samples.front().object.pose);
+  pc.seed = opt.seed.value_or(cell.sim.seed);
+  CellPlant plant(pc, setups);
+
+  // The controller: nominal bases, the job's gains.
+  const PipelineConfig cfg = pipeline_config(cell, job, controller);
+  ControlPipeline pipeline;
+  if (!pipeline.configure(cfg)) throw std::runtime_error("control pipeline rejected the job's configuration");
+  std::array<Joints, kMaxCellRobots> q0{};
+  for (std::size_t r = 0; r < nr; ++r) q0[r] = job.samples.front().robots[r].q;
+  pipeline.reset(q0);
+
+  // Phases from the events.
+  const InternalForceProfile profile = force_profile(job);
+  const Seam seam(cell.workpiece.pipe_a.radius, cell.workpiece.pipe_b.radius);
+
+  // Metrics.
+  SimResult res;
+  SimMetrics& m = res.metrics;
+  m.controller = controller;
+  for (const auto r : transfer) m.transfer_names.push_back(job.robots[r].name);
+  std::vector<std::size_t> welders;
+  for (std::size_t r = 0; r < nr; ++r)
+    if (job.robots[r].role == JobRole::kWelding) welders.push_back(r);
+
+  SimLoop loop(SimRun{cell, job, opt, nr, nt, dt, transfer, welders, profile, cfg, seam, plant, pipeline, m});
+  const auto wall0 = std::chrono::steady_clock::now();
+  for (std::size_t k = 0; k < job.samples.size(); ++k) {
+    const JobSample& s = job.samples[k];
+    loop.apply_events(k);
+    loop.control_cycle(s);
+    SimSample row = loop.ground_truth(k, s);
+    loop.accumulate(row);
     if (opt.keep_series) res.series.push_back(std::move(row));
   }
   const auto wall1 = std::chrono::steady_clock::now();
-  for (std::size_t a = 0; a < nt; ++a) {
-    m.internal_rms.push_back(acc_int[a].rms());
-    m.internal_max.push_back(acc_int[a].max);
-    m.internal_ramp_rms.push_back(acc_ramp[a].rms());
-    m.internal_ramp_max.push_back(acc_ramp[a].max);
-  }
-  m.external_rms = acc_ext.rms();
-  m.external_max = acc_ext.max;
-  m.object_deviation_max = acc_dev.max;
-  m.object_deviation_rms = acc_dev.rms();
-  m.torch_seam_error_max = acc_torch.max;
-  m.torch_seam_error_rms = acc_torch.rms();
-  m.torch_angle_error_max = acc_angle.max;
+  loop.finish();
   m.simulated_time = plant.time();
   m.wall_time = std::chrono::duration<double>(wall1 - wall0).count();
   m.realtime_factor = m.wall_time > 0.0 ? m.simulated_time / m.wall_time : 0.0;

@@ -1,6 +1,6 @@
 #pragma once
 // `coweld sim`: runs a job closed-loop on the simulated cell, faster than real time, with the
-// same control pipeline the firmware runs (firmware/control_pipeline.hpp), and measures what
+// same control pipeline the firmware runs (common/control/control_pipeline.hpp), and measures what
 // the paper's Figs. 11, 12, 16, 17, 19 and 20 show.
 //
 // Ground truth for the metrics comes from the plant, never from the controller's own view:
@@ -16,10 +16,10 @@
 // Force and deviation figures are taken over the welding samples after the first second of
 // welding; the torch figures over every welding sample.
 
-#include "common/cell_model.hpp"
-#include "common/job.hpp"
-#include "common/se3.hpp"
-#include "firmware/control_pipeline.hpp"
+#include "common/model/cell_model.hpp"
+#include "common/job/job.hpp"
+#include "common/math/se3.hpp"
+#include "common/control/control_pipeline.hpp"
 
 #include <filesystem>
 #include <optional>
@@ -28,7 +28,7 @@
 
 namespace coweld::sim {
 
-enum class Controller { none, constant, adaptive };
+enum class Controller { kNone, kConstant, kAdaptive };
 Controller parse_controller(const std::string& name);
 const char* to_string(Controller c) noexcept;
 
@@ -63,13 +63,13 @@ struct SimSample {
 };
 
 struct SimMetrics {
-  Controller controller = Controller::adaptive;
+  Controller controller = Controller::kAdaptive;
   std::vector<std::string> transfer_names;
   std::vector<double> internal_rms;  // N, per transfer robot
   std::vector<double> internal_max;  // N
   /// The same during the grasp ramp of the internal force (0 -> full over the job's ramp time,
   /// from the grasp): a desired force changing at a rate r, where damping-only constant
-  /// impedance lags by about B_I r / k and the adaptive term integrates that away (SPEC 6).
+  /// impedance lags by about B_I r / k and the adaptive term integrates that away (impedance.hpp).
   std::vector<double> internal_ramp_rms;  // N, per transfer robot
   std::vector<double> internal_ramp_max;  // N
   double external_rms = 0.0;         // N

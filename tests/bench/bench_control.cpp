@@ -1,8 +1,8 @@
 // One force-coordination control-law cycle for the paper's 2 transfer robots: measured split
 // (W_dag W h_r, Eq. 22), desired distribution (W_dag h_m + V h_i), the outer and both inner
 // adaptive impedance steps (Eq. 23-24). Reported per cycle; the paper's cycle is 5 ms.
-#include "common/impedance.hpp"
-#include "common/object_dynamics.hpp"
+#include "common/control/impedance.hpp"
+#include "common/control/object_dynamics.hpp"
 
 #include <benchmark/benchmark.h>
 

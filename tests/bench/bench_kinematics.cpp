@@ -5,9 +5,9 @@
 // limits), "zero" = the zero vector. success = fraction of calls that return a joint vector
 // reproducing the pose (KDL: error code >= 0 and pose within 1e-5; ours: the original q
 // among the solutions, checked outside the timed loop).
-#include "common/jacobian.hpp"
-#include "common/opw_kinematics.hpp"
-#include "tests/unit/test_robots.hpp"
+#include "common/math/jacobian.hpp"
+#include "common/math/opw_kinematics.hpp"
+#include "tests/support/test_robots.hpp"
 
 #include <benchmark/benchmark.h>
 #include <kdl/chainfksolverpos_recursive.hpp>

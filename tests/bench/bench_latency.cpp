@@ -15,10 +15,10 @@
 
 #include "board/linux/linux_clock.hpp"
 #include "board/linux/rt_setup.hpp"
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
-#include "firmware/control_pipeline.hpp"
-#include "firmware/latency_probe.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
+#include "common/control/control_pipeline.hpp"
+#include "firmware/runtime/latency_probe.hpp"
 #include "host/plan/planner.hpp"
 #include "host/sim/sim_runner.hpp"
 
@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
       plan::PlanOptions o;
       o.position = Vec3(0.6822, -0.9996, 0.6480);
       job = plan::plan_job(cell, o, rep);
-      if (!pipeline.configure(sim::pipeline_config(cell, job, sim::Controller::adaptive))) {
+      if (!pipeline.configure(sim::pipeline_config(cell, job, sim::Controller::kAdaptive))) {
         std::cerr << "coweld_bench_latency: the pipeline refused the paper cell's configuration\n";
         return 1;
       }
@@ -159,7 +159,7 @@ int main(int argc, char** argv) {
     print_distribution("compute", r.compute);
     std::printf("histogram.latency_p999_ns=%lld\n", static_cast<long long>(r.histogram_latency_p999_ns));
     std::printf("histogram.latency_max_ns=%lld\n", static_cast<long long>(r.histogram_latency_max_ns));
-    return r.status == fw::ExecStatus::invalid_config ? 1 : 0;
+    return r.status == fw::ExecStatus::kInvalidConfig ? 1 : 0;
   } catch (const std::exception& e) {
     std::cerr << "coweld_bench_latency: " << e.what() << '\n';
     return 1;

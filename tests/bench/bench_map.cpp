@@ -3,8 +3,8 @@
 // 3-robot check per sample (all pair classes), the bounded check of the whole paper job, and
 // a reachability map; the point-cloud insertion rate of CellMap::insert_cloud against
 // OctoMap's own OcTree::insertPointCloud on the same synthetic scan of a box (100k points).
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
 #include "host/map/cell_check.hpp"
 #include "host/map/cell_map.hpp"
 #include "host/map/job_check.hpp"

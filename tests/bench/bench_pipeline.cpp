@@ -1,11 +1,11 @@
 // One control cycle of the paper cell (3 robots, 18 axes): wrenches to the world, the
 // decomposition, the outer and both inner impedance loops, corrected targets and IK of all
 // three robots, joint limits. Issue goal: <= 10 us median.
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
-#include "common/opw_kinematics.hpp"
-#include "common/workpiece.hpp"
-#include "firmware/control_pipeline.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
+#include "common/math/opw_kinematics.hpp"
+#include "common/model/workpiece.hpp"
+#include "common/control/control_pipeline.hpp"
 #include "host/plan/planner.hpp"
 #include "host/sim/sim_runner.hpp"
 
@@ -26,7 +26,7 @@ struct Fixture {
     plan::PlanOptions o;
     o.position = Vec3(0.6822, -0.9996, 0.6480);
     job = plan::plan_job(cell, o, rep);
-    pipeline.configure(sim::pipeline_config(cell, job, sim::Controller::adaptive));
+    pipeline.configure(sim::pipeline_config(cell, job, sim::Controller::kAdaptive));
   }
 };
 

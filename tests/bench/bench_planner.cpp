@@ -1,7 +1,7 @@
 // Planning the paper cell end to end (GA search, object trajectory, IK of every robot at
 // every sample, phases, job) — issue goal: <= 5 s. Also one objective evaluation.
-#include "common/cell_file.hpp"
-#include "common/data_paths.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
 #include "host/plan/placement_objective.hpp"
 #include "host/plan/planner.hpp"
 

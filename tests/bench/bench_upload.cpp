@@ -12,15 +12,16 @@
 // --rcvbuf: LCM's recv_buf_size for the controller's socket (default 4 MiB; 0: the plain
 // URL). A 256 KiB chunk does not fit a stock 208 KiB UDP receive buffer when the receiving
 // thread is slow to run, so the controller needs a bigger one (net.core.rmem_max >= it).
-#include "common/crc32.hpp"
-#include "common/link_protocol.hpp"
-#include "common/signing.hpp"
-#include "firmware/command_verifier.hpp"
-#include "firmware/job_receiver.hpp"
-#include "firmware/link_server.hpp"
+#include "common/rt/crc32.hpp"
+#include "common/link/link_protocol.hpp"
+#include "common/link/signing.hpp"
+#include "firmware/link/command_verifier.hpp"
+#include "firmware/link/job_receiver.hpp"
+#include "firmware/link/link_server.hpp"
 #include "host/link/job_uploader.hpp"
 #include "host/link/signed_messages.hpp"
-#include "tests/unit/link_test_job.hpp"
+#include "tests/support/link_test_job.hpp"
+#include "host/job/job_codec.hpp"
 
 #include <lcm/lcm-cpp.hpp>
 
@@ -98,7 +99,7 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
     next_begin();
     rx.release();
     const auto t0 = std::chrono::steady_clock::now();
-    ok = ok && rx.on_begin(v, ack) == fw::BeginStatus::started;
+    ok = ok && rx.on_begin(v, ack) == fw::BeginStatus::kStarted;
     only.push_back(seconds_since(t0));
   }
   std::sort(only.begin(), only.end());
@@ -121,7 +122,7 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
   const double t_chunks = median_seconds(reps, [&] {
     rx.release();
     next_begin();
-    ok = ok && rx.on_begin(v, ack) == fw::BeginStatus::started;
+    ok = ok && rx.on_begin(v, ack) == fw::BeginStatus::kStarted;
     for (std::size_t i = 0; i < count; ++i) {
       link::ChunkView c;
       c.upload_id = 7;
@@ -134,7 +135,7 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
       c.crc32 = crc32(c.data);  // (host work, inside the timing: subtract t_crc)
       (void)rx.on_chunk(c);
     }
-    ok = ok && rx.state() == fw::UploadState::complete;
+    ok = ok && rx.state() == fw::UploadState::kComplete;
   });
   const double mbytes = static_cast<double>(job.size()) / 1e6;
   std::printf("begin: %.2f MB job, %zu KiB chunks, %zu chunks, table %zu bytes, message %d bytes\n",

@@ -1,0 +1,287 @@
+// coweld-fw: the controller firmware program.
+//
+//   coweld-fw --board sim|linux --config FILE [--host-key FILE] [--allow-non-rt] [--no-io]
+//             --board linux needs the config's io section (the CiA 401 I/O module) or --no-io
+//             (bring-up and latency checks only: no discrete I/O, no job can start)
+//   coweld-fw --check-config FILE          parse and check a configuration, print a summary
+//   coweld-fw --print-state-machine        every transition, one per line
+//   coweld-fw --preflight --config FILE [--fix]   is this board ready? (firmware/app/preflight.hpp)
+//
+// Start-up: read the configuration (every error names file, line and key), load the host's
+// public key (no key, no run: unsigned jobs are never accepted), build the board, the buses,
+// the job store and the RT core (firmware/app/fw_runtime.hpp), then on the RT thread lock memory,
+// switch to SCHED_FIFO and pin the CPU (linux board; failures are fatal unless
+// --allow-non-rt), then run: the executive on the RT thread, LCM on the comms thread.
+// SIGINT / SIGTERM: a stop command (controlled stop along the path when the robots move),
+// then the drives are off and the program exits. It always comes up in Idle with the drives
+// off and never resumes a job by itself.
+// Exit codes: 0 after a clean shutdown, 1 when the run failed, 2 for bad arguments or input.
+#include "board/linux/rt_setup.hpp"
+#include "board/sim/sim_cell_board.hpp"
+#include "common/link/signing.hpp"
+#include "firmware/link/comms_thread.hpp"
+#include "firmware/app/fw_config.hpp"
+#include "firmware/app/fw_runtime.hpp"
+#include "firmware/app/preflight.hpp"
+#include "firmware/safety/state_machine.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <filesystem>
+#include <cstdio>
+#include <iostream>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_signal(int) { g_stop.store(true); }
+
+struct RtContext {
+  coweld::board::RtSetupOptions options;
+  bool apply = false;
+  std::mutex mutex;
+  std::string report;
+  std::string error;
+  bool done = false;
+};
+
+void rt_thread_setup(void* p) {
+  auto* c = static_cast<RtContext*>(p);
+  std::string report, error;
+  if (c->apply) {
+    try {
+      report = coweld::board::format_report(coweld::board::setup_rt(c->options));
+    } catch (const std::exception& e) {
+      error = e.what();
+    }
+  }
+  const std::lock_guard<std::mutex> lock(c->mutex);
+  c->report = report;
+  c->error = error;
+  c->done = true;
+}
+
+void print_summary(const coweld::fw::FwConfig& c) {
+  std::printf("%s: %s, period %.4f s, %zu robots, lcm %s, host key %s\n", c.file.string().c_str(), c.name.c_str(),
+              c.period, c.robots.size(), c.lcm_url.c_str(), c.host_public_key ? "set" : "not set");
+  for (const auto& r : c.robots) {
+    std::printf("  %-8s %-10s can %-9s %s%s\n", r.name.c_str(), r.model.name.c_str(), coweld::fw::to_string(r.can.kind),
+                r.can.interface.c_str(), r.ft ? "  F/T" : "");
+  }
+  if (c.io) {
+    std::printf("  io       CiA 401 node %u on %s, %u output / %u input bytes\n", unsigned{c.io->module.node},
+                c.io->can.interface.c_str(), unsigned{c.io->module.output_bytes}, unsigned{c.io->module.input_bytes});
+  }
+}
+
+/// The command line.
+struct Args {
+  bool print_sm = false;
+  std::string board = "sim";
+  std::string config_file;
+  std::string check_config;
+  std::string host_key_file;
+  bool allow_non_rt = false;
+  bool no_io = false;
+  double sim_speed = 1.0;
+  double run_for = 0.0;
+  std::string lcm_url;
+  std::string state_dir;
+  bool preflight = false;
+  bool preflight_fix = false;
+};
+
+/// Option parsing into `a`; an exit code when the program ends here (--help, --version, a
+/// parse error).
+std::optional<int> parse_args(int argc, char** argv, Args& a) {
+  CLI::App app{"coweld-fw: cooperative welding cell controller"};
+  app.set_version_flag("--version", "coweld-fw 0.1.0");
+  app.add_flag("--print-state-machine", a.print_sm, "Print every transition of the state machine, one per line");
+  app.add_flag("--preflight", a.preflight, "Check that this board is ready (kernel, limits, CPU, CAN, F/T); exit 1 on FAIL");
+  app.add_flag("--fix", a.preflight_fix, "With --preflight: bring the CAN interfaces up at the configured bitrate");
+  app.add_option("--check-config", a.check_config, "Check a configuration file and print a summary");
+  app.add_option("--board", a.board, "sim | linux")->check(CLI::IsMember({"sim", "linux"}));
+  app.add_option("--config", a.config_file, "Controller configuration file (coweld-fw/1)");
+  app.add_option("--host-key", a.host_key_file, "The host's Ed25519 public key file (overrides the configuration's)");
+  app.add_option("--state-dir", a.state_dir,
+                 "Keep the last accepted host sequence number here across restarts (e.g. /var/lib/coweld)");
+  app.add_option("--lcm-url", a.lcm_url, "LCM URL (overrides the configuration's lcm_url)");
+  app.add_flag("--allow-non-rt", a.allow_non_rt, "Run even when memory locking, SCHED_FIFO or pinning fail");
+  app.add_flag("--no-io", a.no_io,
+               "linux board: run without discrete I/O, even when the config has an io section (bring-up and "
+               "latency checks only)");
+  app.add_option("--sim-speed", a.sim_speed, "sim board: max simulated/wall time ratio (0 = as fast as possible)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--run-for", a.run_for, "Exit after this many seconds (0 = until SIGINT/SIGTERM)")
+      ->check(CLI::NonNegativeNumber);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : 2;
+  }
+  return std::nullopt;
+}
+
+/// --print-state-machine: every transition, one per line.
+int print_transitions() {
+  const std::size_t n = coweld::fw::print_state_machine(nullptr, 0);
+  std::vector<char> buf(n + 1);
+  coweld::fw::print_state_machine(buf.data(), buf.size());
+  std::fputs(buf.data(), stdout);
+  return 0;
+}
+
+/// The configuration (of --check-config or --config) with the command line's overrides;
+/// false after saying why it cannot be read.
+bool read_config(const Args& a, coweld::fw::FwConfig& config) {
+  using namespace coweld;
+  using namespace coweld::fw;
+  try {
+    config = read_fw_config(a.check_config.empty() ? a.config_file : a.check_config);
+    if (!a.host_key_file.empty()) config.host_public_key = read_public_key_file(a.host_key_file);
+    if (!a.lcm_url.empty()) config.lcm_url = a.lcm_url;
+  } catch (const std::exception& e) {
+    std::cerr << "coweld-fw: " << e.what() << "\n";
+    return false;
+  }
+  return true;
+}
+
+/// Whether the controller can run with these arguments and this configuration; false after
+/// saying why not.
+bool check_run_args(const Args& a, const coweld::fw::FwConfig& config) {
+  if (a.config_file.empty()) {
+    std::cerr << "coweld-fw: --config FILE is required (or --print-state-machine, --check-config FILE)\n";
+    return false;
+  }
+  if (!config.host_public_key) {
+    std::cerr << "coweld-fw: " << config.file.string()
+              << ": no host public key (host_public_key, host_public_key_file or --host-key): "
+                 "without it no job could ever be accepted\n";
+    return false;
+  }
+  if (a.board == "linux" && !config.io && !a.no_io) {
+    std::cerr << "coweld-fw: " << config.file.string()
+              << ": --board linux needs an io section (the CiA 401 I/O module: grippers, clamp, arc, part "
+                 "present, E-stop chain) in the configuration, or --no-io for bring-up and latency checks "
+                 "without discrete I/O\n";
+    return false;
+  }
+  if (a.board == "linux" && config.io && a.no_io) {
+    std::cerr << "coweld-fw: --no-io: the configured I/O module (" << config.io->can.interface
+              << ") is not used; no job can start\n";
+  }
+  return true;
+}
+
+/// Shutdown: the comms thread ends first (the command ring has one producer), then a stop
+/// along the path if the robots move, a wait for standstill (10 s at most), and the end state.
+void shut_down(coweld::fw::FwRuntime& rt, coweld::fw::CommsThread& comms) {
+  using namespace coweld;
+  using namespace coweld::fw;
+  comms.stop();
+  rt.controller().post(Command{CommandKind::kStop, 0, 0});
+  const auto t1 = std::chrono::steady_clock::now();
+  while (is_moving(rt.controller().published_state()) &&
+         std::chrono::steady_clock::now() - t1 < std::chrono::seconds(10)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  rt.stop();
+  std::printf("coweld-fw: stopped in %s after %llu cycles\n", to_string(rt.controller().published_state()),
+              static_cast<unsigned long long>(rt.controller().published_cycles()));
+  // Why, when it faulted: the operator reading the console must not need a status client.
+  ControllerStatus last;
+  if (rt.controller().read_status(last) && last.fault.present()) {
+    std::array<char, 256> text{};
+    format_fault(last.fault, text.data(), text.size());
+    std::printf("coweld-fw: fault: %s\n", text.data());
+  }
+}
+
+/// Running the controller: the runtime and the comms thread, the RT set-up on the RT thread,
+/// then until SIGINT / SIGTERM (or --run-for); the exit code.
+int run_controller(const Args& a, const coweld::fw::FwConfig& config) {
+  using namespace coweld;
+  using namespace coweld::fw;
+  std::signal(SIGINT, on_signal);
+  std::signal(SIGTERM, on_signal);
+  try {
+    RuntimeOptions ro;
+    ro.board = a.board == "linux" ? BoardKind::kLinux : BoardKind::kSim;
+    ro.sim_speed = a.sim_speed;
+    ro.linux_io_absent_ok = a.no_io;
+    FwRuntime rt(config, ro);
+    CommsOptions co;
+    co.lcm_url = config.lcm_url;
+    co.host_key = *config.host_public_key;
+    co.telemetry_decimation = config.telemetry_decimation;
+    if (!a.state_dir.empty()) co.replay_file = std::filesystem::path(a.state_dir) / "host-sequence";
+    CommsThread comms(co, rt.controller(), rt.store());
+
+    RtContext ctx;
+    ctx.apply = ro.board == BoardKind::kLinux;
+    ctx.options.lock_memory = config.rt.lock_memory;
+    ctx.options.priority = config.rt.priority;
+    ctx.options.cpu = config.rt.cpu;
+    ctx.options.allow_non_rt = a.allow_non_rt;
+    rt.start(&rt_thread_setup, &ctx);
+    for (;;) {  // the RT set-up runs first on the RT thread
+      {
+        const std::lock_guard<std::mutex> lock(ctx.mutex);
+        if (ctx.done) break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    if (!ctx.error.empty()) {
+      rt.stop();
+      std::cerr << "coweld-fw: real-time set-up failed (use --allow-non-rt to run anyway): " << ctx.error << "\n";
+      return 1;
+    }
+    if (!ctx.report.empty()) std::cout << ctx.report << std::flush;
+    comms.start();
+    std::printf("coweld-fw: %s board, %s, period %.1f ms, lcm %s: running\n", a.board.c_str(), config.name.c_str(),
+                config.period * 1e3, config.lcm_url.c_str());
+    std::fflush(stdout);
+    const auto t0 = std::chrono::steady_clock::now();
+    while (!g_stop.load()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (a.run_for > 0.0 &&
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() >= a.run_for)
+        break;
+    }
+    shut_down(rt, comms);
+  } catch (const std::exception& e) {
+    std::cerr << "coweld-fw: " << e.what() << "\n";
+    return 1;
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Args a;
+  if (const std::optional<int> rc = parse_args(argc, argv, a)) return *rc;
+  // The print modes.
+  if (a.print_sm) return print_transitions();
+  if (a.preflight)
+    return coweld::fw::preflight_main(a.config_file, coweld::fw::PreflightOptions{a.preflight_fix, 0.5}, std::cout);
+  coweld::fw::FwConfig config;
+  if (!read_config(a, config)) return 2;
+  if (!a.check_config.empty()) {
+    print_summary(config);
+    return 0;
+  }
+  // Running the controller.
+  if (!check_run_args(a, config)) return 2;
+  return run_controller(a, config);
+}

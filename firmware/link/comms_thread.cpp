@@ -1,0 +1,136 @@
+#include "firmware/link/comms_thread.hpp"
+
+#include "firmware/link/link_messages.hpp"
+
+#include <coweld_lcm/status_t.hpp>
+#include <coweld_lcm/telemetry_t.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <stdexcept>
+
+namespace coweld::fw {
+
+namespace {
+
+double wall_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+}  // namespace
+
+CommsThread::CommsThread(const CommsOptions& options, CellController& controller, JobStore& store)
+    : options_(options), controller_(controller), store_(store) {
+  lcm_ = std::make_unique<lcm::LCM>(options.lcm_url);
+  if (!lcm_->good()) throw std::runtime_error("LCM: cannot open '" + options.lcm_url + "'");
+  if (!options.replay_file.empty() && std::filesystem::exists(options.replay_file)) {
+    std::ifstream f(options.replay_file);
+    std::uint64_t last = 0;
+    if (!(f >> last)) throw std::runtime_error(options.replay_file.string() + ": not a sequence number");
+    guard_ = ReplayGuard(last);
+    persisted_ = last;
+  }
+  receiver_slot_ = store_.staging_slot();
+  if (receiver_slot_ == kNoSlot) receiver_slot_ = 0;
+  receiver_ = std::make_unique<JobReceiver>(store_.buffer(receiver_slot_), options.host_key, guard_);
+  verifier_ = std::make_unique<CommandVerifier>(options.host_key, guard_);
+  server_ = std::make_unique<LinkServer>(*lcm_, *receiver_, *verifier_, options.link);
+  server_->on_accept([this](JobReceiver& r, char* why, std::size_t n) { return on_accept(r, why, n); });
+  server_->on_command([this](const CommandCheck& c) { on_command(c); });
+}
+
+CommsThread::~CommsThread() { stop(); }
+
+void CommsThread::start() {
+  stop_.store(false);
+  thread_ = std::thread([this] {
+    while (!stop_.load(std::memory_order_acquire)) poll(2);
+  });
+}
+
+void CommsThread::stop() {
+  stop_.store(true, std::memory_order_release);
+  if (thread_.joinable()) thread_.join();
+}
+
+bool CommsThread::on_accept(JobReceiver& r, char* why, std::size_t n) {
+  if (receiver_slot_ != store_.staging_slot()) {
+    std::snprintf(why, n, "busy: the previous job is still being loaded");
+    return false;
+  }
+  if (!controller_.admit(receiver_slot_, r.job(), why, n)) return false;
+  if (!controller_.post(Command{CommandKind::kLoad, ++load_id_, receiver_slot_})) {
+    std::snprintf(why, n, "busy: the controller's command queue is full");
+    store_.refuse(receiver_slot_);
+    return false;
+  }
+  ++loads_;
+  return true;
+}
+
+void CommsThread::on_command(const CommandCheck& check) {
+  if (!check.obey()) return;  // counted by the verifier, reported in the status
+  if (check.command.kind == CommandKind::kLoad) return;  // an accepted upload loads itself
+  controller_.post(check.command);
+}
+
+void CommsThread::poll(int timeout_ms) {
+  server_->handle(timeout_ms);
+  periodic();
+}
+
+void CommsThread::persist_sequence() {
+  if (options_.replay_file.empty() || guard_.last() == persisted_) return;
+  // Written before anything else happens in this iteration; a crash between accepting and
+  // writing can only make the controller refuse a message, never accept one twice.
+  const std::filesystem::path tmp = options_.replay_file.string() + ".tmp";
+  {
+    std::ofstream f(tmp, std::ios::trunc);
+    f << guard_.last() << "\n";
+    if (!f) return;
+  }
+  std::filesystem::rename(tmp, options_.replay_file);
+  persisted_ = guard_.last();
+}
+
+void CommsThread::periodic() {
+  persist_sequence();
+  // Move the receiver on once the RT thread has decided on the load (taken or refused).
+  if (receiver_->holding() && !store_.load_pending()) {
+    const std::uint8_t slot = store_.staging_slot();
+    if (slot != kNoSlot) {
+      receiver_slot_ = slot;
+      receiver_->rebind(store_.buffer(slot));
+    }
+  } else if (!receiver_->holding() && receiver_slot_ != store_.staging_slot() && !store_.load_pending()) {
+    receiver_slot_ = store_.staging_slot();
+    receiver_->rebind(store_.buffer(receiver_slot_));
+  }
+  TelemetrySample t;
+  coweld_lcm::telemetry_t msg;
+  const std::uint32_t dec = options_.telemetry_decimation == 0 ? 1 : options_.telemetry_decimation;
+  while (controller_.pop_telemetry(t)) {
+    if (t.cycle % dec != 0) continue;
+    to_lcm(t, static_cast<std::int32_t>(dec), msg);
+    server_->publish(msg);
+    ++published_;
+  }
+  ControllerStatus st;
+  if (controller_.read_status(st)) status_ = st;
+  const double now = wall_seconds();
+  const bool changed = status_.state != last_state_ || status_.last_command_id != last_command_id_ ||
+                       status_.last_result != last_result_;
+  if (changed || now - last_status_time_ >= 1.0 / options_.status_rate) {
+    coweld_lcm::status_t s;
+    to_lcm(status_, server_->counters(), s);
+    server_->publish(s);
+    last_status_time_ = now;
+    last_state_ = status_.state;
+    last_command_id_ = status_.last_command_id;
+    last_result_ = status_.last_result;
+  }
+}
+
+}  // namespace coweld::fw

@@ -1,0 +1,146 @@
+#include "firmware/link/link_server.hpp"
+
+#include <array>
+#include <cstdio>
+
+#include "common/link/link_protocol.hpp"
+
+#include <coweld_lcm/status_t.hpp>
+#include <coweld_lcm/telemetry_t.hpp>
+#include <lcm/lcm-cpp.hpp>
+
+#include <span>
+
+namespace coweld::fw {
+
+LinkServer::LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier,
+                       Options options)
+    : lcm_(&lcm),
+      receiver_(&receiver),
+      verifier_(&verifier),
+      chunk_loss_(options.chunk_loss, options.loss_seed),
+      ack_loss_(options.ack_loss, options.loss_seed ^ 0x5DEECE66Dull) {
+  // Reserve the ack's variable parts once, so that filling it later never allocates.
+  ack_msg_.missing.reserve(link::kAckMaxMissing);
+  ack_msg_.reason.reserve(ack_.reason.size());
+  subs_[0] = lcm_->subscribe(link::kChunkChannel, &LinkServer::handle_chunk, this);
+  subs_[1] = lcm_->subscribe(link::kCommitChannel, &LinkServer::handle_commit, this);
+  subs_[2] = lcm_->subscribe(link::kCommandChannel, &LinkServer::handle_command, this);
+  subs_[3] = lcm_->subscribe(link::kBeginChannel, &LinkServer::handle_begin, this);
+  if (subs_[0] != nullptr) subs_[0]->setQueueCapacity(options.chunk_queue);
+}
+
+LinkServer::~LinkServer() {
+  for (lcm::Subscription* s : subs_)
+    if (s != nullptr) lcm_->unsubscribe(s);
+}
+
+int LinkServer::handle(int timeout_ms) { return lcm_->handleTimeout(timeout_ms); }
+
+void LinkServer::send_ack() {
+  if (ack_loss_.drop()) {
+    ++stats_.acks_dropped;
+    return;
+  }
+  to_lcm(ack_, ack_msg_);
+  lcm_->publish(link::kAckChannel, &ack_msg_);
+  ++stats_.acks_sent;
+}
+
+void LinkServer::handle_begin(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  ++stats_.begins;
+  link::BeginView begin;
+  const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data),
+                                          rbuf->data_size);
+  if (link::decode_begin(raw, begin) != link::DecodeStatus::kOk) {
+    ++decode_counters_.truncated;
+    return;
+  }
+  // A begin that does not verify gets no answer (counted by the receiver): see
+  // link_protocol.hpp, only what the host signed is answered.
+  if (receiver_->on_begin(begin, ack_) == BeginStatus::kForged) return;
+  send_ack();
+}
+
+void LinkServer::handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  if (chunk_loss_.drop()) {
+    ++stats_.chunks_dropped;
+    return;
+  }
+  ++stats_.chunks;
+  link::ChunkView chunk;
+  const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data),
+                                          rbuf->data_size);
+  if (link::decode_chunk(raw, chunk) != link::DecodeStatus::kOk) {
+    ++decode_counters_.truncated;
+    return;
+  }
+  if (receiver_->on_chunk(chunk) == ChunkStatus::kCompleted) {
+    receiver_->make_ack(ack_);
+    send_ack();
+  }
+}
+
+void LinkServer::handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  ++stats_.commits;
+  if (commit_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) !=
+      static_cast<int>(rbuf->data_size)) {
+    ++decode_counters_.truncated;
+    return;
+  }
+  const CommitView commit = to_commit_view(commit_msg_);
+  // The host repeats a commit whose verdict ack it lost; the receiver may have been rebound
+  // or released since (accept handler), so the verdict is kept here too.
+  if (commit.upload_id != receiver_->upload_id() && last_verdict_.upload_id == commit.upload_id &&
+      last_verdict_.state != UploadState::kIdle) {
+    ack_ = last_verdict_;
+    send_ack();
+    return;
+  }
+  const UploadState before = receiver_->state();
+  if (!receiver_->on_commit(commit, ack_)) return;  // did not verify: no answer (counted)
+  const bool decided = receiver_->state() == UploadState::kAccepted ||
+                       receiver_->state() == UploadState::kRejected;
+  const bool accepted_now =
+      before != UploadState::kAccepted && receiver_->state() == UploadState::kAccepted;
+  // The caller takes the job first, so that the host hears ACCEPTED only once it is staged;
+  // a job the caller refuses (another cell's, say) is answered REJECTED with its reason.
+  if (accepted_now && accept_handler_) {
+    std::array<char, 200> why{};
+    if (!accept_handler_(*receiver_, why.data(), why.size())) {
+      ack_.state = UploadState::kRejected;
+      std::snprintf(ack_.reason.data(), ack_.reason.size(), "controller: %s", why.data());
+      receiver_->release();
+    }
+  }
+  if (decided) last_verdict_ = ack_;
+  send_ack();
+}
+
+void LinkServer::handle_command(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  ++stats_.commands;
+  if (command_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) !=
+      static_cast<int>(rbuf->data_size)) {
+    ++decode_counters_.truncated;
+    return;
+  }
+  const CommandCheck check = verifier_->check(to_command_view(command_msg_));
+  if (command_handler_) command_handler_(check);
+}
+
+void LinkServer::publish(const coweld_lcm::status_t& status) {
+  lcm_->publish(link::kStatusChannel, &status);
+}
+
+void LinkServer::publish(const coweld_lcm::telemetry_t& telemetry) {
+  lcm_->publish(link::kTelemetryChannel, &telemetry);
+}
+
+LinkCounters LinkServer::counters() const noexcept {
+  LinkCounters c = decode_counters_;
+  c += receiver_->counters();
+  c += verifier_->counters();
+  return c;
+}
+
+}  // namespace coweld::fw

@@ -1,0 +1,112 @@
+#pragma once
+// The controller's end of the host link on an LCM instance (comms thread, non-RT): feeds job
+// begins, chunks and commits to a JobReceiver and publishes its acks (one for every begin and
+// every commit that verifies or cannot be verified yet, none for a forged one; and one when an
+// upload's last chunk arrives), checks commands with a CommandVerifier and hands each one to a
+// callback, and publishes status and telemetry.
+// Call handle() in the comms thread's loop; the callbacks run inside it.
+//
+// Begins and chunks are read in place from LCM's receive buffer (link_protocol.hpp
+// decode_begin, decode_chunk), and
+// commits and commands decode into members without allocating; liblcm itself allocates when
+// it receives and publishes, which is why this lives in the comms thread, never the RT one.
+//
+// Loss injection for tests: a seeded fraction of incoming chunks and of outgoing acks is
+// dropped on purpose.
+
+#include "common/rt/loss_injector.hpp"
+#include "firmware/link/command_verifier.hpp"
+#include "firmware/link/job_receiver.hpp"
+
+#include <coweld_lcm/command_t.hpp>
+#include <coweld_lcm/job_ack_t.hpp>
+#include <coweld_lcm/job_commit_t.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+
+namespace lcm {
+class LCM;
+class ReceiveBuffer;
+class Subscription;
+}  // namespace lcm
+
+namespace coweld_lcm {
+class status_t;
+class telemetry_t;
+}  // namespace coweld_lcm
+
+namespace coweld::fw {
+
+class LinkServer {
+ public:
+  struct Options {
+    double chunk_loss = 0.0;  // fraction of incoming chunks dropped (tests)
+    double ack_loss = 0.0;    // fraction of outgoing acks dropped (tests)
+    std::uint64_t loss_seed = 1;
+    int chunk_queue = 64;     // chunks LCM may queue for handle() before it drops (udpm)
+  };
+  struct Stats {
+    std::uint64_t begins = 0;
+    std::uint64_t chunks = 0;         // chunk messages handled (after injected loss)
+    std::uint64_t commits = 0;
+    std::uint64_t commands = 0;
+    std::uint64_t acks_sent = 0;
+    std::uint64_t chunks_dropped = 0;  // injected
+    std::uint64_t acks_dropped = 0;    // injected
+  };
+  /// Called for every command that decoded, obeyed or not (check.obey()).
+  using CommandHandler = std::function<void(const CommandCheck&)>;
+  /// Called once when an upload has been accepted (the receiver holds the job), before the
+  /// verdict is sent. Returning false (with a reason in why) turns it into REJECTED.
+  using AcceptHandler = std::function<bool(JobReceiver&, char* why, std::size_t why_size)>;
+
+  /// Subscribes on `lcm` (which must outlive this). receiver and verifier likewise.
+  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, Options options);
+  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier)
+      : LinkServer(lcm, receiver, verifier, Options{}) {}
+  ~LinkServer();
+  LinkServer(const LinkServer&) = delete;
+  LinkServer& operator=(const LinkServer&) = delete;
+
+  void on_command(CommandHandler h) { command_handler_ = std::move(h); }
+  void on_accept(AcceptHandler h) { accept_handler_ = std::move(h); }
+  /// Receive uploads with another receiver from now on (e.g. one per job buffer).
+  void set_receiver(JobReceiver& receiver) noexcept { receiver_ = &receiver; }
+
+  /// lcm.handleTimeout(timeout_ms): >0 a message was handled, 0 timeout, <0 error.
+  int handle(int timeout_ms);
+
+  void publish(const coweld_lcm::status_t& status);
+  void publish(const coweld_lcm::telemetry_t& telemetry);
+
+  /// Receiver's + verifier's counters + messages that did not decode here.
+  [[nodiscard]] LinkCounters counters() const noexcept;
+  [[nodiscard]] const Stats& stats() const noexcept { return stats_; }
+
+ private:
+  void handle_begin(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void handle_command(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void send_ack();
+
+  lcm::LCM* lcm_;
+  JobReceiver* receiver_;
+  CommandVerifier* verifier_;
+  LossInjector chunk_loss_;
+  LossInjector ack_loss_;
+  lcm::Subscription* subs_[4] = {nullptr, nullptr, nullptr, nullptr};
+  CommandHandler command_handler_;
+  AcceptHandler accept_handler_;
+  coweld_lcm::job_commit_t commit_msg_{};
+  coweld_lcm::command_t command_msg_{};
+  coweld_lcm::job_ack_t ack_msg_{};
+  UploadAck ack_{};
+  UploadAck last_verdict_{};  // of the last decided upload, for commits repeated after a rebind
+  LinkCounters decode_counters_;
+  Stats stats_;
+};
+
+}  // namespace coweld::fw

@@ -1,0 +1,250 @@
+// tools/flash --target-root: the firmware bundle into a board's root file system, here a
+// temporary folder. A coweld-fw .deb made here with dpkg-deb (a stub program, the real unit)
+// goes in and out: the files land where the package puts them, the config and key under
+// etc/coweld, the manifest lists exactly the installed files; a tampered or missing file is
+// named by --verify; a newer installed version is refused without --force. The build tree's
+// bundle (cmake --install) where coweld-fw is built, and `systemd-analyze verify` of the unit.
+#include "support/shell_run.hpp"
+#include "support/temp_dir.hpp"
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+
+namespace {
+namespace fs = std::filesystem;
+
+const fs::path kSource = fs::path(COWELD_DATA_DIR).parent_path();
+const std::string kFlash = (kSource / "tools" / "flash").string();
+
+using coweld::test::ShellRun;
+using coweld::test::sh;
+
+std::string q(const fs::path& p) { return "'" + p.string() + "'"; }
+bool has(const std::string& text, const std::string& part) { return text.find(part) != std::string::npos; }
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A TempDir named after this test file.
+struct TempDir : coweld::test::TempDir {
+  TempDir() : coweld::test::TempDir("coweld-flash") {}
+};
+
+// A coweld-fw package of `version` with the files the real one has at the same paths.
+fs::path make_deb(const fs::path& dir, const std::string& version) {
+  const fs::path pkg = dir / ("pkg-" + version);
+  fs::create_directories(pkg / "DEBIAN");
+  fs::create_directories(pkg / "usr" / "bin");
+  fs::create_directories(pkg / "usr" / "lib" / "systemd" / "system");
+  fs::create_directories(pkg / "usr" / "share" / "coweld" / "controllers");
+  std::ofstream(pkg / "usr" / "bin" / "coweld-fw") << "#!/bin/sh\necho coweld-fw " << version << "\n";
+  fs::permissions(pkg / "usr" / "bin" / "coweld-fw", fs::perms::owner_all | fs::perms::group_read |
+                                                          fs::perms::group_exec | fs::perms::others_read |
+                                                          fs::perms::others_exec);
+  fs::copy_file(kSource / "data" / "systemd" / "coweld-fw.service",
+                pkg / "usr" / "lib" / "systemd" / "system" / "coweld-fw.service");
+  fs::copy_file(kSource / "data" / "controllers" / "paper-linux.yaml",
+                pkg / "usr" / "share" / "coweld" / "controllers" / "paper-linux.yaml");
+  std::ofstream(pkg / "DEBIAN" / "control") << "Package: coweld-fw\nVersion: " << version
+                                            << "\nArchitecture: all\nMaintainer: t <t@localhost>\nDescription: test\n";
+  const fs::path deb = dir / ("coweld-fw_" + version + "_all.deb");
+  const ShellRun r = sh("dpkg-deb --root-owner-group -b " + q(pkg) + " " + q(deb));
+  if (r.exit_code != 0) throw std::runtime_error("dpkg-deb: " + r.out);
+  return deb;
+}
+
+struct Fixture {
+  TempDir dir;
+  fs::path root, key, config;
+  Fixture() {
+    root = dir.path() / "root";
+    fs::create_directories(root);
+    key = dir.path() / "cell-host.pub";
+    std::ofstream(key) << std::string(64, 'b') << "\n";
+    config = kSource / "data" / "controllers" / "paper-linux.yaml";
+  }
+};
+
+// The paths of the manifest (sha256sum format), and of the regular files under root.
+std::set<std::string> manifest_paths(const fs::path& root) {
+  std::set<std::string> out;
+  std::istringstream in(slurp(root / "var/lib/coweld/manifest.sha256"));
+  for (std::string line; std::getline(in, line);) {
+    EXPECT_EQ(line.find("  "), 64u) << line;  // 64 hex digits, two spaces, the path
+    out.insert(line.substr(66));
+  }
+  return out;
+}
+
+std::set<std::string> files_under(const fs::path& root) {
+  std::set<std::string> out;
+  for (const auto& e : fs::recursive_directory_iterator(root)) {
+    if (e.is_regular_file() && !e.is_symlink()) out.insert(fs::relative(e.path(), root).string());
+  }
+  return out;
+}
+
+bool have_dpkg() { return sh("command -v dpkg-deb && command -v dpkg && command -v sha256sum").exit_code == 0; }
+
+TEST(FlashRoot, RoundTripTamperAndVersions) {
+  if (!have_dpkg()) GTEST_SKIP() << "needs dpkg-deb, dpkg and sha256sum";
+  Fixture f;
+  const fs::path deb = make_deb(f.dir.path(), "0.1.0");
+  const std::string none = " --build-dir " + q(f.dir.path() / "no-build");
+  const ShellRun in = sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(deb) + " --config " + q(f.config) +
+                         " --key " + q(f.key) + none);
+  ASSERT_EQ(in.exit_code, 0) << in.out;
+  EXPECT_TRUE(has(in.out, "files match")) << in.out;
+  // Where the package and the provisioning put things.
+  EXPECT_EQ(slurp(f.root / "usr/bin/coweld-fw"), "#!/bin/sh\necho coweld-fw 0.1.0\n");
+  EXPECT_EQ(slurp(f.root / "etc/coweld/controller.yaml"), slurp(f.config));
+  // paper-linux.yaml says host_public_key_file: host.pub, so that is the key's name there.
+  EXPECT_EQ(slurp(f.root / "etc/coweld/host.pub"), slurp(f.key));
+  EXPECT_EQ(slurp(f.root / "var/lib/coweld/version"), "0.1.0\n");
+  EXPECT_EQ(fs::read_symlink(f.root / "etc/systemd/system/multi-user.target.wants/coweld-fw.service"),
+            "/usr/lib/systemd/system/coweld-fw.service");
+  // The manifest lists every installed file, nothing else (itself excepted).
+  std::set<std::string> files = files_under(f.root);
+  files.erase("var/lib/coweld/manifest.sha256");
+  EXPECT_EQ(manifest_paths(f.root), files);
+  EXPECT_TRUE(files.count("usr/lib/systemd/system/coweld-fw.service")) << in.out;
+  // Its sums are the files' own (sha256sum of one file, recomputed here).
+  const ShellRun sum = sh("cd " + q(f.root) + " && sha256sum usr/bin/coweld-fw");
+  EXPECT_TRUE(has(slurp(f.root / "var/lib/coweld/manifest.sha256"), sum.out)) << sum.out;
+
+  const std::string verify = kFlash + " --target-root " + q(f.root) + " --verify";
+  EXPECT_EQ(sh(verify).exit_code, 0);
+  // Tampered and missing files are named.
+  std::ofstream(f.root / "usr/bin/coweld-fw", std::ios::app) << "rm -rf /\n";
+  fs::remove(f.root / "etc/coweld/host.pub");
+  const ShellRun bad = sh(verify);
+  EXPECT_EQ(bad.exit_code, 1) << bad.out;
+  EXPECT_TRUE(has(bad.out, "usr/bin/coweld-fw: FAILED")) << bad.out;
+  EXPECT_TRUE(has(bad.out, "etc/coweld/host.pub: FAILED")) << bad.out;
+  EXPECT_FALSE(has(bad.out, "controller.yaml")) << bad.out;
+
+  // A newer version installed: refused, nothing touched; --force replaces it.
+  const fs::path newer = make_deb(f.dir.path(), "0.2.0~rc1");
+  ASSERT_EQ(sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(newer) + none).exit_code, 0);
+  EXPECT_EQ(slurp(f.root / "var/lib/coweld/version"), "0.2.0~rc1\n");
+  // Not given again, the config is kept (and the key, re-provisioned here).
+  EXPECT_EQ(slurp(f.root / "etc/coweld/controller.yaml"), slurp(f.config));
+  const ShellRun old = sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(deb) + " --key " + q(f.key) + none);
+  EXPECT_EQ(old.exit_code, 1) << old.out;
+  EXPECT_TRUE(has(old.out, "coweld-fw 0.2.0~rc1, newer than 0.1.0")) << old.out;
+  EXPECT_TRUE(has(old.out, "--force")) << old.out;
+  EXPECT_EQ(slurp(f.root / "usr/bin/coweld-fw"), "#!/bin/sh\necho coweld-fw 0.2.0~rc1\n");
+  EXPECT_FALSE(fs::exists(f.root / "etc/coweld/host.pub")) << "a refused flash changes nothing";
+  const ShellRun forced =
+      sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(deb) + " --key " + q(f.key) + " --force" + none);
+  ASSERT_EQ(forced.exit_code, 0) << forced.out;
+  EXPECT_EQ(slurp(f.root / "usr/bin/coweld-fw"), "#!/bin/sh\necho coweld-fw 0.1.0\n");
+  EXPECT_EQ(slurp(f.root / "etc/coweld/host.pub"), slurp(f.key));
+  EXPECT_EQ(sh(verify).exit_code, 0);
+  // The same version again is no downgrade.
+  EXPECT_EQ(sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(deb) + none).exit_code, 0);
+}
+
+TEST(FlashRoot, CpuZeroGetsADropInAndMistakesAreRefused) {
+  if (!have_dpkg()) GTEST_SKIP() << "needs dpkg-deb, dpkg and sha256sum";
+  Fixture f;
+  const fs::path deb = make_deb(f.dir.path(), "0.1.0");
+  std::string text = slurp(f.config);
+  const auto at = text.find("cpu: 1");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 6, "cpu: 0");
+  const fs::path cfg0 = f.dir.path() / "cpu0.yaml";
+  std::ofstream(cfg0) << text;
+  const std::string none = " --build-dir " + q(f.dir.path() / "no-build");
+  const ShellRun r = sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(deb) + " --config " + q(cfg0) + none);
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  const std::string dropin = slurp(f.root / "etc/systemd/system/coweld-fw.service.d/10-cpu.conf");
+  EXPECT_TRUE(has(dropin, "CPUAffinity=1")) << dropin;
+  EXPECT_TRUE(has(r.out, "no --key")) << r.out;  // the config names host.pub, none was given
+
+  // A dry run touches nothing.
+  const fs::path empty = f.dir.path() / "empty";
+  fs::create_directories(empty);
+  const ShellRun dry = sh(kFlash + " --target-root " + q(empty) + " --deb " + q(deb) + " --dry-run" + none);
+  EXPECT_EQ(dry.exit_code, 0) << dry.out;
+  EXPECT_TRUE(has(dry.out, "dpkg-deb -x")) << dry.out;
+  EXPECT_TRUE(fs::is_empty(empty));
+  EXPECT_EQ(sh(kFlash + " --target-root " + q(empty) + " --verify").exit_code, 1);
+  EXPECT_EQ(sh(kFlash + " --target-root " + q(empty) + " --board b").exit_code, 2);
+  EXPECT_EQ(sh(kFlash + " --verify").exit_code, 2);
+  EXPECT_EQ(sh(kFlash + " --target-root " + q(f.dir.path() / "nowhere") + " --deb " + q(deb)).exit_code, 2);
+  EXPECT_EQ(sh(kFlash + " --target-root " + q(empty) + none).exit_code, 2);  // no bundle
+  EXPECT_EQ(sh(kFlash + " --ssh nouser").exit_code, 2);
+}
+
+// The build tree's bundle: the same files `cpack` would put in the .deb, the config checked by
+// the built coweld-fw before it is installed.
+TEST(FlashRoot, FromTheBuildTree) {
+  const fs::path fw = COWELD_FW;
+  const fs::path build = fw.parent_path().parent_path();
+  if (!fs::exists(fw) || !fs::exists(build / "cmake_install.cmake")) GTEST_SKIP() << fw << " is not built";
+  if (sh("command -v sha256sum && command -v dpkg").exit_code != 0) GTEST_SKIP() << "needs sha256sum, dpkg";
+  Fixture f;
+  const ShellRun r = sh(kFlash + " --target-root " + q(f.root) + " --build-dir " + q(build) + " --config " +
+                        q(f.config) + " --key " + q(f.key));
+  ASSERT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_TRUE(has(r.out, "--check-config")) << r.out;
+  for (const char* p : {"usr/bin/coweld-fw", "usr/lib/systemd/system/coweld-fw.service",
+                        "usr/share/coweld/controllers/paper-linux.yaml", "usr/share/coweld/tools/preflight",
+                        "etc/coweld/controller.yaml", "etc/coweld/host.pub", "var/lib/coweld/version"}) {
+    EXPECT_TRUE(fs::exists(f.root / p)) << p << "\n" << r.out;
+  }
+  EXPECT_EQ(sh("cmp " + q(fw) + " " + q(f.root / "usr/bin/coweld-fw")).exit_code, 0);
+  EXPECT_EQ(sh(kFlash + " --target-root " + q(f.root) + " --verify").exit_code, 0);
+  // A config that does not check is not installed.
+  const fs::path bad = f.dir.path() / "bad.yaml";
+  std::ofstream(bad) << "format: coweld-fw/1\nperiod: 7\n";
+  const ShellRun refused = sh(kFlash + " --target-root " + q(f.root) + " --build-dir " + q(build) + " --config " + q(bad));
+  EXPECT_EQ(refused.exit_code, 2) << refused.out;
+  EXPECT_EQ(slurp(f.root / "etc/coweld/controller.yaml"), slurp(f.config));
+}
+
+// The shipped unit: what the issue asks of it, and systemd's own parser finds nothing to say.
+TEST(SystemdUnit, HasTheRealTimeSettingsAndVerifies) {
+  const std::string unit = slurp(kSource / "data" / "systemd" / "coweld-fw.service");
+  for (const char* line : {"LimitRTPRIO=95", "LimitMEMLOCK=infinity", "CPUAffinity=0", "Restart=on-failure",
+                           "ConfigurationDirectory=coweld", "StateDirectory=coweld", "User=coweld"}) {
+    EXPECT_TRUE(has(unit, std::string("\n") + line + "\n")) << line;
+  }
+  EXPECT_TRUE(has(unit, "/etc/coweld/host.pub")) << "the place of the host key is documented";
+  if (sh("command -v systemd-analyze").exit_code != 0) GTEST_SKIP() << "systemd-analyze is not installed";
+  TempDir dir;
+  // ExecStart must name an executable that exists here: a stub at a path of this machine.
+  const fs::path stub = dir.path() / "coweld-fw";
+  std::ofstream(stub) << "#!/bin/sh\nexit 0\n";
+  fs::permissions(stub, fs::perms::owner_all);
+  const auto write_unit = [&](const std::string& name, std::string text) {
+    for (std::size_t at; (at = text.find("/usr/bin/coweld-fw")) != std::string::npos;) {
+      text.replace(at, 18, stub.string());
+    }
+    std::ofstream(dir.path() / name) << text;
+    return dir.path() / name;
+  };
+  const ShellRun ok = sh("SYSTEMD_LOG_COLOR=0 systemd-analyze verify --man=no " + q(write_unit("coweld-fw.service", unit)));
+  EXPECT_EQ(ok.exit_code, 0) << ok.out;
+  EXPECT_EQ(ok.out, "") << "systemd-analyze has remarks:\n" << ok.out;
+  // The check can fail: a misspelt key and a bad CPU list are reported.
+  std::string broken = unit;
+  broken.replace(broken.find("CPUAffinity=0"), 13, "CPUAfinity=0\nCPUAffinity=zero");
+  const ShellRun bad = sh("SYSTEMD_LOG_COLOR=0 systemd-analyze verify --man=no " + q(write_unit("broken.service", broken)));
+  EXPECT_TRUE(has(bad.out, "CPUAfinity")) << bad.out;
+  EXPECT_TRUE(has(bad.out, "zero")) << bad.out;
+}
+
+}  // namespace

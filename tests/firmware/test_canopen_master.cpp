@@ -1,0 +1,466 @@
+// CANopen master against simulated CiA 402 drives on an in-process bus: bring-up of 6
+// drives to Operation enabled in CSP without a jump, position following, every injected
+// fault detected and named, commands (quick stop, disable, fault reset), and zero
+// allocations in the cycle.
+#include "support/alloc_counter.hpp"
+#include "board/sim/sim_cia402_drive.hpp"
+#include "firmware/fieldbus/canopen_master.hpp"
+#include "board/sim/inproc_can_bus.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+namespace coweld {
+namespace {
+
+using namespace fw;  // the master under test
+using sim::InprocCanBus;
+
+using cia402::PowerState;
+
+constexpr double kPeriod = 5e-3;
+constexpr double kCountsPerRad = 50000.0;
+constexpr std::size_t kAxes = 6;
+
+std::int32_t initial_counts(std::size_t i) { return static_cast<std::int32_t>(12345 * (i + 1)) - 40000; }
+
+class Cell {
+ public:
+  explicit Cell(double drop = 0.0, double lag = 0.0, std::size_t axes = kAxes) : sim(bus.device()) {
+    CanopenMasterConfig mc;
+    mc.axis_count = axes;
+    for (std::size_t i = 0; i < axes; ++i) {
+      mc.axes[i].node = static_cast<std::uint8_t>(i + 1);
+      mc.axes[i].counts_per_rad = kCountsPerRad;
+      mc.axes[i].heartbeat_timeout = 0.2;
+      sim::SimDriveConfig d;
+      d.node = static_cast<std::uint8_t>(i + 1);
+      d.initial_counts = initial_counts(i);
+      d.lag_time_constant = lag;
+      d.heartbeat_period = 0.05;
+      d.drop_fraction = drop;
+      d.seed = static_cast<std::uint32_t>(100 + i);
+      sim.add(d);
+    }
+    config = mc;
+  }
+
+  void configure() { ASSERT_EQ(master.configure(config, bus.master()), CanopenStatus::kOk); }
+
+  /// One controller cycle; the drives answer 1 ms later.
+  void cycle(const std::vector<double>* q = nullptr) {
+    master.begin_cycle(t);
+    if (q) last_set = master.set_targets(*q);
+    master.end_cycle();
+    sim.step(t + 1e-3);
+    t += kPeriod;
+  }
+
+  /// start() until Operational, then enable() until every axis is enabled.
+  void bring_up() {
+    master.start(t);
+    for (int k = 0; k < 200 && master.phase() != CanopenPhase::kOperational; ++k) cycle();
+    ASSERT_EQ(master.phase(), CanopenPhase::kOperational);
+    master.enable();
+    for (int k = 0; k < 50 && !master.all_enabled(); ++k) cycle();
+    ASSERT_TRUE(master.all_enabled()) << to_string(master.fault().kind);
+  }
+
+  std::vector<double> actual() const {
+    std::vector<double> q(master.axis_count());
+    master.actual_positions(q);
+    return q;
+  }
+
+  InprocCanBus bus;
+  sim::SimCia402Drives sim;
+  CanopenMaster master;
+  CanopenMasterConfig config;
+  CanopenStatus last_set = CanopenStatus::kOk;
+  double t = 0;
+};
+
+TEST(CanopenMaster, BringsSixDrivesToOperationEnabledWithoutAJump) {
+  Cell cell;
+  cell.configure();
+  cell.master.start(cell.t);
+  for (int k = 0; k < 200 && cell.master.phase() != CanopenPhase::kOperational; ++k) cell.cycle();
+  ASSERT_EQ(cell.master.phase(), CanopenPhase::kOperational);
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    EXPECT_EQ(cell.sim.drive(i).mode(), cia402::Mode::kCyclicSyncPosition);
+    EXPECT_EQ(cell.sim.drive(i).nmt(), cia402::NmtState::kOperational);
+    EXPECT_EQ(cell.master.axis(i).power, PowerState::kSwitchOnDisabled);
+  }
+  // Record the power states every axis passes through on the way up.
+  cell.master.enable();
+  std::vector<std::vector<PowerState>> seen(kAxes);
+  for (int k = 0; k < 50 && !cell.master.all_enabled(); ++k) {
+    cell.cycle();
+    for (std::size_t i = 0; i < kAxes; ++i)
+      if (seen[i].empty() || seen[i].back() != cell.master.axis(i).power) seen[i].push_back(cell.master.axis(i).power);
+  }
+  ASSERT_TRUE(cell.master.all_enabled());
+  EXPECT_FALSE(cell.master.faulted()) << to_string(cell.master.fault().kind);
+  const std::vector<PowerState> path{PowerState::kSwitchOnDisabled, PowerState::kReadyToSwitchOn,
+                                     PowerState::kSwitchedOn, PowerState::kOperationEnabled};
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    EXPECT_EQ(seen[i], path) << "axis " << i;
+    const sim::SimCia402Drive& d = cell.sim.drive(i);
+    EXPECT_EQ(d.enable_count(), 1);
+    // The target the drive received with "enable operation" is where it stood: no jump.
+    EXPECT_EQ(d.target_at_enable(), initial_counts(i));
+    EXPECT_EQ(d.actual_at_enable(), initial_counts(i));
+    EXPECT_EQ(cell.master.axis(i).target_counts, cell.master.axis(i).actual_counts);
+    EXPECT_DOUBLE_EQ(cell.master.axis(i).actual, initial_counts(i) / kCountsPerRad);
+    EXPECT_TRUE(cell.master.axis(i).statusword & cia402::kSwCspFollowsCommand);
+  }
+}
+
+TEST(CanopenMaster, PositionsFollowTheTargets) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  const std::vector<double> q0 = cell.actual();
+  std::vector<double> q(kAxes), prev = q0;
+  for (int k = 0; k < 400; ++k) {
+    const double s = k * kPeriod;
+    for (std::size_t i = 0; i < kAxes; ++i) q[i] = q0[i] + 0.2 * (1.0 + 0.1 * i) * std::sin(2.0 * M_PI * 0.5 * s);
+    cell.cycle(&q);
+    ASSERT_EQ(cell.last_set, CanopenStatus::kOk);
+    for (std::size_t i = 0; i < kAxes; ++i) {
+      // The drive holds the target of this cycle, in counts = round(q cpr) (zero offset 0).
+      ASSERT_EQ(cell.sim.drive(i).target(), static_cast<std::int32_t>(std::lround(q[i] * kCountsPerRad)));
+      ASSERT_EQ(cell.sim.drive(i).actual(), cell.sim.drive(i).target());  // no lag configured
+      // What the master reads in this cycle answers the previous cycle's target.
+      ASSERT_NEAR(cell.master.axis(i).actual, prev[i], 0.5 / kCountsPerRad) << "axis " << i << " k " << k;
+    }
+    prev = q;
+  }
+  EXPECT_FALSE(cell.master.faulted()) << to_string(cell.master.fault().kind);
+}
+
+TEST(CanopenMaster, FirstOrderLagDrive) {
+  const double tau = 0.02;
+  Cell cell(0.0, tau);
+  cell.configure();
+  cell.bring_up();
+  std::vector<double> q = cell.actual();
+  const std::int32_t start = cell.sim.drive(0).actual();
+  q[0] += 0.04;  // 2000 counts, below the following window (5000)
+  const std::int32_t goal = start + 2000;
+  for (int k = 1; k <= 20; ++k) {
+    cell.cycle(&q);
+    const double expected_gap = 2000.0 * std::exp(-k * kPeriod / tau);  // per SYNC
+    EXPECT_NEAR(goal - cell.sim.drive(0).actual(), expected_gap, 0.5 * k) << k;  // rounding per step
+  }
+  EXPECT_FALSE(cell.master.faulted());
+}
+
+TEST(CanopenMasterFaults, LostFramesBelowTheThresholdAreTolerated) {
+  // 2 % of every drive's received and sent frames lost (seeded): a TPDO1 misses with
+  // p ~ 4 %, four in a row (the fault) with p ~ 2.6e-6 per cycle and axis.
+  Cell cell(0.02);
+  cell.configure();
+  cell.bring_up();
+  std::vector<double> q = cell.actual();
+  for (int k = 0; k < 1000; ++k) {
+    for (double& v : q) v += 1e-4;
+    cell.cycle(&q);
+  }
+  EXPECT_FALSE(cell.master.faulted()) << to_string(cell.master.fault().kind) << " node "
+                                      << int(cell.master.fault().node);
+  std::uint64_t lost = 0, dropped = 0;
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    lost += cell.master.axis(i).lost_tpdo;
+    dropped += cell.sim.drive(i).dropped_rx() + cell.sim.drive(i).dropped_tx();
+  }
+  EXPECT_GT(dropped, 100u);
+  EXPECT_GT(lost, 100u);  // the master saw the losses and tolerated them
+}
+
+TEST(CanopenMasterFaults, LostFramesAboveTheThresholdNameTheNode) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  cell.sim.drive(2).set_drop_fraction(0.6);  // node 3
+  for (int k = 0; k < 200 && !cell.master.faulted(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kPdoTimeout);
+  EXPECT_EQ(cell.master.fault().node, 3);
+  EXPECT_GT(cell.master.fault().code, 3u);  // missed cycles in a row
+}
+
+TEST(CanopenMasterFaults, HeartbeatLossDetectedWithinItsTimeout) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  for (int k = 0; k < 40; ++k) cell.cycle();
+  ASSERT_FALSE(cell.master.faulted());
+  const double t0 = cell.t;
+  cell.sim.drive(3).stop_heartbeat(true);  // node 4
+  for (int k = 0; k < 200 && !cell.master.faulted(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kHeartbeatTimeout);
+  EXPECT_EQ(cell.master.fault().node, 4);
+  // The last heartbeat came at most one heartbeat period before t0; detection follows the
+  // 0.2 s timeout within one cycle.
+  const double detected = cell.master.fault().time - t0;
+  EXPECT_LE(detected, 0.2 + kPeriod + 1e-9);
+  EXPECT_GE(detected, 0.2 - 0.05 - kPeriod);
+  // The other drives were quick-stopped.
+  for (int k = 0; k < 3; ++k) cell.cycle();
+  EXPECT_EQ(cell.sim.drive(0).state(), PowerState::kQuickStopActive);
+}
+
+TEST(CanopenMasterFaults, EmergencyNamesNodeAndCodeAndRecoversAfterReset) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  std::vector<double> q = cell.actual();
+  for (int k = 0; k < 10; ++k) cell.cycle(&q);
+  cell.sim.drive(1).inject_emcy(cia402::kEmcyOverCurrent, 0x03);  // node 2 faults
+  for (int k = 0; k < 10 && !cell.master.faulted(); ++k) cell.cycle(&q);
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kEmergency);
+  EXPECT_EQ(cell.master.fault().node, 2);
+  EXPECT_EQ(cell.master.fault().code, 0x2310u);
+  EXPECT_EQ(cell.master.fault().error_register, 0x03);
+  for (int k = 0; k < 3; ++k) cell.cycle(&q);
+  EXPECT_EQ(cell.sim.drive(1).state(), PowerState::kFault);
+  EXPECT_EQ(cell.sim.drive(0).state(), PowerState::kQuickStopActive);
+
+  cell.master.fault_reset();
+  for (int k = 0; k < 10; ++k) cell.cycle();
+  EXPECT_FALSE(cell.master.faulted()) << to_string(cell.master.fault().kind);
+  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kSwitchOnDisabled) << i;
+  cell.master.enable();
+  for (int k = 0; k < 50 && !cell.master.all_enabled(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.all_enabled());
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    EXPECT_EQ(cell.sim.drive(i).enable_count(), 2);
+    EXPECT_EQ(cell.sim.drive(i).target_at_enable(), cell.sim.drive(i).actual_at_enable());
+  }
+}
+
+TEST(CanopenMasterFaults, EmergencyWithoutDriveFaultIsStillAFault) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  cell.sim.drive(5).inject_emcy(cia402::kEmcyTemperature, 0x09, false);
+  for (int k = 0; k < 5; ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kEmergency);
+  EXPECT_EQ(cell.master.fault().node, 6);
+  EXPECT_EQ(cell.master.fault().code, 0x4310u);
+}
+
+TEST(CanopenMasterFaults, FollowingErrorNamesTheNode) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  std::vector<double> q = cell.actual();
+  for (int k = 0; k < 10; ++k) {
+    for (double& v : q) v += 0.0025;  // 0.5 rad/s = 125 counts per cycle
+    cell.cycle(&q);
+  }
+  ASSERT_FALSE(cell.master.faulted());
+  cell.sim.drive(4).freeze(true);  // node 5 stops following
+  int cycles = 0;
+  for (; cycles < 200 && !cell.master.faulted(); ++cycles) {
+    for (double& v : q) v += 0.0025;
+    cell.cycle(&q);
+  }
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kFollowingError);
+  EXPECT_EQ(cell.master.fault().node, 5);
+  // Window 5000 counts at 125 counts per cycle: 41 cycles to exceed, +1 to report.
+  EXPECT_GE(cycles, 40);
+  EXPECT_LE(cycles, 43);
+}
+
+TEST(CanopenMasterFaults, UnexpectedBootIsNamed) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  cell.bus.master().send(cia402::make_nmt(cia402::NmtCommand::kResetNode, 6));  // someone resets node 6
+  for (int k = 0; k < 5 && !cell.master.faulted(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kUnexpectedBoot);
+  EXPECT_EQ(cell.master.fault().node, 6);
+}
+
+TEST(CanopenMasterFaults, MissingNodeFailsTheModeWrite) {
+  Cell cell;
+  cell.config.axis_count = 7;  // node 7 is not on the bus
+  cell.config.axes[6] = {7, kCountsPerRad, 0, 0.0};
+  cell.configure();
+  cell.master.start(cell.t);
+  for (int k = 0; k < 100 && !cell.master.faulted(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kSdoTimeout);
+  EXPECT_EQ(cell.master.fault().node, 7);
+  EXPECT_EQ(cell.master.phase(), CanopenPhase::kConfiguring);
+}
+
+TEST(CanopenMasterFaults, TargetJumpIsRefused) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  std::vector<double> q = cell.actual();
+  const std::int32_t held = cell.sim.drive(0).target();
+  q[0] += 0.5;  // > max_target_step 0.1 rad
+  cell.cycle(&q);
+  EXPECT_EQ(cell.last_set, CanopenStatus::kStepTooLarge);
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kTargetStep);
+  EXPECT_EQ(cell.master.fault().node, 1);
+  EXPECT_EQ(cell.master.fault().code, 25000u);
+  EXPECT_EQ(cell.sim.drive(0).target(), held);
+}
+
+TEST(CanopenMasterFaults, BusOffErrorFrameIsAFault) {
+  // A bus whose controller reports bus-off (the in-process bus carries no error frames).
+  struct BusOff final : CanBus {
+    bool reported = false;
+    CanStatus send(const CanFrame&) noexcept override { return CanStatus::kOk; }
+    CanStatus receive(CanFrame& out) noexcept override {
+      if (reported) return CanStatus::kEmpty;
+      reported = true;
+      out = CanFrame{};
+      out.error = true;
+      out.id = kCanErrBusOff;
+      out.dlc = 8;
+      return CanStatus::kOk;
+    }
+  } bus;
+  Cell cell;
+  ASSERT_EQ(cell.master.configure(cell.config, bus), CanopenStatus::kOk);
+  cell.master.start(0.0);
+  cell.master.begin_cycle(0.0);
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kBusOff);
+  EXPECT_EQ(cell.master.fault().node, 0);
+  EXPECT_EQ(cell.master.bus_errors(), 1u);
+}
+
+TEST(CanopenMaster, QuickStopHoldsAndDisableSwitchesOff) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  std::vector<double> q = cell.actual();
+  cell.master.quick_stop();
+  for (int k = 0; k < 5; ++k) {
+    for (double& v : q) v += 0.01;  // ignored: not enabled any more
+    cell.cycle(&q);
+  }
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kQuickStopActive);
+    EXPECT_EQ(cell.sim.drive(i).actual(), initial_counts(i));
+    EXPECT_EQ(cell.master.axis(i).target_counts, cell.master.axis(i).actual_counts);
+  }
+  cell.master.disable();
+  for (int k = 0; k < 3; ++k) cell.cycle();
+  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kSwitchOnDisabled);
+  EXPECT_FALSE(cell.master.faulted());
+  // Enable again from Switch on disabled; no jump even though targets were offered meanwhile.
+  cell.master.enable();
+  for (int k = 0; k < 50 && !cell.master.all_enabled(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.all_enabled());
+  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).target_at_enable(), initial_counts(i));
+}
+
+TEST(CanopenMaster, StopAndResetThroughNmt) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  cell.master.stop();
+  for (int k = 0; k < 3; ++k) cell.cycle();
+  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).nmt(), cia402::NmtState::kStopped);
+  const std::uint64_t syncs = cell.sim.drive(0).syncs();
+  for (int k = 0; k < 3; ++k) cell.cycle();
+  EXPECT_EQ(cell.sim.drive(0).syncs(), syncs);  // no SYNC while stopped
+  cell.master.reset(cell.t);
+  cell.bring_up();
+  EXPECT_FALSE(cell.master.faulted()) << to_string(cell.master.fault().kind);
+  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).target_at_enable(), initial_counts(i));
+}
+
+TEST(CanopenMaster, RejectsBadConfigurationAndTargets) {
+  InprocCanBus bus;
+  CanopenMaster m;
+  CanopenMasterConfig c;
+  EXPECT_EQ(m.configure(c, bus.master()), CanopenStatus::kInvalidConfig);  // no axes
+  c.axis_count = 2;
+  c.axes[0] = {1, 1000.0, 0, 0.1};
+  c.axes[1] = {1, 1000.0, 0, 0.1};
+  EXPECT_EQ(m.configure(c, bus.master()), CanopenStatus::kInvalidConfig);  // node twice
+  c.axes[1].node = 0;
+  EXPECT_EQ(m.configure(c, bus.master()), CanopenStatus::kInvalidConfig);  // node 0
+  c.axes[1].node = 128;
+  EXPECT_EQ(m.configure(c, bus.master()), CanopenStatus::kInvalidConfig);
+  c.axes[1].node = 2;
+  c.axes[1].counts_per_rad = 0;
+  EXPECT_EQ(m.configure(c, bus.master()), CanopenStatus::kInvalidConfig);
+  c.axes[1].counts_per_rad = NAN;
+  EXPECT_EQ(m.configure(c, bus.master()), CanopenStatus::kInvalidConfig);
+  c.axes[1].counts_per_rad = -1000.0;  // reversed direction is fine
+  c.axis_count = kCanopenMaxAxes + 1;
+  EXPECT_EQ(m.configure(c, bus.master()), CanopenStatus::kInvalidConfig);
+  c.axis_count = 2;
+  ASSERT_EQ(m.configure(c, bus.master()), CanopenStatus::kOk);
+  EXPECT_EQ(m.to_counts(1, 0.5), -500);
+  EXPECT_DOUBLE_EQ(m.to_rad(1, -500), 0.5);
+  const std::vector<double> one{0.0}, nan2{0.0, NAN};
+  EXPECT_EQ(m.set_targets(one), CanopenStatus::kWrongSize);
+  EXPECT_EQ(m.set_targets(nan2), CanopenStatus::kNotFinite);
+  CanopenMaster unconfigured;
+  EXPECT_EQ(unconfigured.end_cycle(), CanopenStatus::kNotConfigured);
+}
+
+TEST(CanopenMasterAlloc, CyclesAllocateNothingFromStartToFault) {
+  Cell cell;
+  cell.configure();
+  std::vector<double> q(kAxes);  // allocated before counting
+  long allocations = 0;
+  const auto counted_cycle = [&](bool with_targets) {
+    test::AllocCounter counter;
+    cell.master.begin_cycle(cell.t);
+    if (with_targets) cell.master.set_targets(q);
+    cell.master.end_cycle();
+    cell.sim.step(cell.t + 1e-3);  // the simulated drives claim allocation-free steps too
+    allocations += counter.count();
+    cell.t += kPeriod;
+  };
+  {
+    test::AllocCounter counter;
+    cell.master.start(cell.t);
+    allocations += counter.count();
+  }
+  for (int k = 0; k < 100 && cell.master.phase() != CanopenPhase::kOperational; ++k) counted_cycle(false);
+  cell.master.enable();
+  for (int k = 0; k < 20 && !cell.master.all_enabled(); ++k) counted_cycle(false);
+  ASSERT_TRUE(cell.master.all_enabled());
+  cell.master.actual_positions(q);
+  for (int k = 0; k < 200; ++k) {
+    for (double& v : q) v += 1e-4;
+    counted_cycle(true);
+  }
+  cell.sim.drive(2).freeze(true);  // and the fault path
+  for (int k = 0; k < 100; ++k) {
+    for (double& v : q) v += 0.005;
+    counted_cycle(true);
+  }
+  EXPECT_TRUE(cell.master.faulted());
+  {
+    test::AllocCounter counter;
+    cell.master.fault_reset();
+    allocations += counter.count();
+  }
+  for (int k = 0; k < 10; ++k) counted_cycle(false);
+  EXPECT_EQ(allocations, 0);
+}
+
+}  // namespace
+}  // namespace coweld

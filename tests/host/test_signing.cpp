@@ -1,0 +1,248 @@
+// Ed25519 signing, hex key files, the replay guard and the host's sequence file: RFC 8032 and
+// BLAKE2b known answers, tampering of every input, file modes, damaged files, and that the
+// controller-side calls do not allocate.
+#include "support/alloc_counter.hpp"
+#include "common/link/link_protocol.hpp"
+#include "common/link/signing.hpp"
+#include "host/link/sequence_file.hpp"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <sys/stat.h>
+#include <unistd.h>
+#include <vector>
+
+namespace coweld {
+namespace {
+
+namespace fs = std::filesystem;
+using Bytes = std::vector<std::uint8_t>;
+
+fs::path temp_dir() {
+  const fs::path d = fs::temp_directory_path() /
+                     ("coweld-signing-" + std::to_string(::getpid()) + "-" +
+                      ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+template <std::size_t N>
+std::array<std::uint8_t, N> hex(const char* text) {
+  std::array<std::uint8_t, N> a{};
+  EXPECT_TRUE(from_hex(text, a)) << text;
+  return a;
+}
+
+// RFC 8032 section 7.1, TEST 1 (empty message) and TEST 2 (one byte 0x72).
+constexpr const char* kRfcSeed = "9d61b19deffd5a60ba844af492ec2cc44449c5697b326919703bac031cae7f60";
+constexpr const char* kRfcPublic = "d75a980182b10ab7d54bfed3c964073a0ee172f3daa62325af021a68f707511a";
+constexpr const char* kRfcSig1 =
+    "e5564300c360ac729086e2cc806e828a84877f1eb8e5d974d873e065224901555fb8821590a33bacc61e39701cf9b4"
+    "6bd25bf5f0595bbe24655141438e7a100b";
+constexpr const char* kRfc2Public = "3d4017c3e843895a92b70aa74d1b7ebc9c982ccf2ec4968cc0cd55f12af4660c";
+constexpr const char* kRfc2Sig =
+    "92a009a9f0d4cab8720e820b5f642540a2b27b5416503f8fb3762223ebdb69da085ac1e43e15996e458f3613d0f11d"
+    "8c387b2eaeb4302aeeb00d291612bb0c00";
+
+TEST(Signing, Rfc8032KnownAnswersThroughASecretKeyFile) {
+  const fs::path d = temp_dir();
+  // libsodium's secret key is seed || public key: write it as the key file the CLI would.
+  const fs::path key = d / "host.key";
+  {
+    std::ofstream out(key);
+    out << kRfcSeed << kRfcPublic << "\n";
+  }
+  fs::permissions(key, fs::perms::owner_read | fs::perms::owner_write);
+  const SecretKey sk = read_secret_key_file(key);
+  EXPECT_EQ(to_hex(public_key_of(sk)), kRfcPublic);
+  const Signature s = sign({}, sk);
+  EXPECT_EQ(to_hex(s), kRfcSig1);
+  EXPECT_TRUE(verify({}, s, hex<32>(kRfcPublic)));
+
+  const Bytes msg{0x72};
+  EXPECT_TRUE(verify(msg, hex<64>(kRfc2Sig), hex<32>(kRfc2Public)));
+  EXPECT_FALSE(verify(msg, hex<64>(kRfc2Sig), hex<32>(kRfcPublic)));  // other key
+}
+
+TEST(Signing, AnyTamperingFailsVerification) {
+  const KeyPair k = generate_key_pair();
+  const KeyPair other = generate_key_pair();
+  Bytes msg(100);
+  for (std::size_t i = 0; i < msg.size(); ++i) msg[i] = static_cast<std::uint8_t>(i * 7);
+  const Signature s = sign(msg, k.secret_key);
+  ASSERT_TRUE(verify(msg, s, k.public_key));
+  EXPECT_EQ(public_key_of(k.secret_key), k.public_key);
+  EXPECT_FALSE(verify(msg, s, other.public_key));
+  for (std::size_t i = 0; i < msg.size(); i += 13) {
+    Bytes m = msg;
+    m[i] ^= 0x01;
+    EXPECT_FALSE(verify(m, s, k.public_key)) << "message byte " << i;
+  }
+  for (std::size_t i = 0; i < s.size(); i += 5) {
+    Signature t = s;
+    t[i] ^= 0x80;
+    EXPECT_FALSE(verify(msg, t, k.public_key)) << "signature byte " << i;
+  }
+  EXPECT_FALSE(verify(std::span(msg).first(99), s, k.public_key));  // truncated message
+  EXPECT_FALSE(verify(msg, Signature{}, k.public_key));             // all-zero "signature"
+}
+
+TEST(Signing, Blake2bKnownAnswer) {
+  const Bytes abc{'a', 'b', 'c'};
+  EXPECT_EQ(to_hex(job_digest(abc)),
+            "bddd813c634239723171ef3fee98579b94964e3bb1cb3e427262c8c068d52319");
+}
+
+TEST(Signing, HexRoundTripAndErrors) {
+  const Bytes b{0x00, 0x01, 0xab, 0xff};
+  EXPECT_EQ(to_hex(b), "0001abff");
+  std::array<std::uint8_t, 4> out{};
+  ASSERT_TRUE(from_hex("0001ABff", out));
+  EXPECT_EQ(Bytes(out.begin(), out.end()), b);
+  EXPECT_FALSE(from_hex("0001abf", out));    // odd length
+  EXPECT_FALSE(from_hex("0001abfff0", out)); // too long
+  EXPECT_FALSE(from_hex("0001abfg", out));   // not hex
+  EXPECT_THROW(parse_public_key("abcd"), std::runtime_error);
+  EXPECT_EQ(to_hex(parse_public_key(std::string("  ") + kRfcPublic + "\n")), kRfcPublic);
+}
+
+TEST(Signing, KeyFilesRoundTripWithModes) {
+  const fs::path d = temp_dir();
+  const KeyPair k = generate_key_pair();
+  write_secret_key_file(d / "host.key", k.secret_key);
+  write_public_key_file(d / "host.pub", k.public_key);
+  struct stat st {};
+  ASSERT_EQ(::stat((d / "host.key").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+  EXPECT_EQ(read_secret_key_file(d / "host.key"), k.secret_key);
+  EXPECT_EQ(read_public_key_file(d / "host.pub"), k.public_key);
+  // The public file is one line of 64 hex characters (what fw_config's host_public_key takes).
+  std::ifstream in(d / "host.pub");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, to_hex(k.public_key));
+
+  // Overwriting an existing 0644 file still leaves 0600.
+  fs::permissions(d / "host.key", fs::perms(0644));
+  write_secret_key_file(d / "host.key", k.secret_key);
+  ASSERT_EQ(::stat((d / "host.key").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 0777, 0600u);
+}
+
+TEST(Signing, KeyFileErrorsNameTheProblem) {
+  const fs::path d = temp_dir();
+  const KeyPair k = generate_key_pair();
+  write_secret_key_file(d / "host.key", k.secret_key);
+  fs::permissions(d / "host.key", fs::perms(0640));
+  try {
+    (void)read_secret_key_file(d / "host.key");
+    FAIL() << "a group-readable secret key was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("0640"), std::string::npos) << e.what();
+  }
+  // A damaged secret key: flip a character of the seed part.
+  SecretKey bad = k.secret_key;
+  bad[3] ^= 0x10;
+  write_secret_key_file(d / "bad.key", bad);
+  EXPECT_THROW((void)read_secret_key_file(d / "bad.key"), std::runtime_error);
+  // Wrong length / missing file.
+  {
+    std::ofstream out(d / "short.pub");
+    out << "abcdef\n";
+  }
+  try {
+    (void)read_public_key_file(d / "short.pub");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("short.pub"), std::string::npos);
+  }
+  EXPECT_THROW((void)read_public_key_file(d / "missing.pub"), std::runtime_error);
+}
+
+TEST(ReplayGuard, AcceptsOnlyIncreasingAndCountsRejects) {
+  ReplayGuard g;
+  EXPECT_FALSE(g.accept(0));
+  EXPECT_TRUE(g.accept(1));
+  EXPECT_FALSE(g.accept(1));
+  EXPECT_TRUE(g.accept(5));
+  EXPECT_FALSE(g.accept(4));
+  EXPECT_FALSE(g.would_accept(5));
+  EXPECT_TRUE(g.would_accept(6));
+  EXPECT_TRUE(g.accept(~std::uint64_t{0}));
+  EXPECT_FALSE(g.accept(6));
+  EXPECT_EQ(g.last(), ~std::uint64_t{0});
+  EXPECT_EQ(g.rejected(), 4u);
+  ReplayGuard restored(100);
+  EXPECT_FALSE(restored.accept(100));
+  EXPECT_TRUE(restored.accept(101));
+}
+
+TEST(SequenceFile, PersistsAcrossInstances) {
+  const fs::path d = temp_dir();
+  const fs::path p = link::SequenceFile::beside(d / "host.key");
+  EXPECT_EQ(p, d / "host.key.seq");
+  link::SequenceFile a(p);
+  EXPECT_EQ(a.last(), 0u);
+  EXPECT_EQ(a.next(), 1u);
+  EXPECT_EQ(a.next(), 2u);
+  link::SequenceFile b(p);
+  EXPECT_EQ(b.last(), 2u);
+  EXPECT_EQ(b.next(), 3u);
+  EXPECT_EQ(a.next(), 4u);  // a reads the file, never a cached value
+  {
+    std::ofstream out(p);
+    out << "12x\n";
+  }
+  EXPECT_THROW((void)a.next(), std::runtime_error);
+}
+
+TEST(LinkProtocol, SignedMessagesHaveTheDocumentedLayout) {
+  Digest dg{};
+  for (std::size_t i = 0; i < dg.size(); ++i) dg[i] = static_cast<std::uint8_t>(0xA0 + i);
+  const auto m = link::commit_message(0x0102030405060708ull, 0x1122, 0xDEADBEEF, 7, dg);
+  ASSERT_EQ(m.size(), 76u);
+  EXPECT_EQ(std::string(m.begin(), m.begin() + 16), "coweld/commit/v1");
+  EXPECT_EQ(m[16], 0x08);  // upload_id little-endian
+  EXPECT_EQ(m[23], 0x01);
+  EXPECT_EQ(m[24], 0x22);  // total size
+  EXPECT_EQ(m[25], 0x11);
+  EXPECT_EQ(m[32], 0xEF);  // crc
+  EXPECT_EQ(m[35], 0xDE);
+  EXPECT_EQ(m[36], 7);     // sequence
+  EXPECT_EQ(m[44], 0xA0);  // digest
+  EXPECT_EQ(m[75], 0xA0 + 31);
+
+  const auto c = link::command_message(4, 0x0A0B, 0x99);
+  ASSERT_EQ(c.size(), 34u);
+  EXPECT_EQ(std::string(c.begin(), c.begin() + 17), "coweld/command/v1");
+  EXPECT_EQ(c[17], 4);
+  EXPECT_EQ(c[18], 0x0B);
+  EXPECT_EQ(c[19], 0x0A);
+  EXPECT_EQ(c[26], 0x99);
+  // Different kinds sign different bytes, so a signed start is no signed stop.
+  EXPECT_NE(link::command_message(1, 5, 0), link::command_message(4, 5, 0));
+}
+
+TEST(Signing, VerifyAndDigestDoNotAllocate) {
+  init_sodium();
+  const KeyPair k = generate_key_pair();
+  Bytes job(1 << 16, 0x5A);
+  const Digest d0 = job_digest(job);
+  const auto msg = link::commit_message(1, job.size(), 2, 3, d0);
+  const Signature s = sign(msg, k.secret_key);
+  ReplayGuard guard;
+  test::AllocCounter counter;
+  const Digest d = job_digest(job);
+  const bool ok = verify(link::commit_message(1, job.size(), 2, 3, d), s, k.public_key);
+  const bool fresh = guard.accept(3);
+  EXPECT_EQ(counter.count(), 0);
+  EXPECT_TRUE(ok);
+  EXPECT_TRUE(fresh);
+}
+
+}  // namespace
+}  // namespace coweld

@@ -1,0 +1,420 @@
+// The controller's RT core on the simulated board: the real-time rule (a whole job through
+// the executive, the controller, the CANopen masters and F/T drivers allocates nothing), and
+// every path an operator or a fault takes through a running job: pause/resume, stop along the
+// path, E-stop command and input, a drive's EMCY, a silent F/T sensor, a load while welding,
+// a start away from the job's start; and the discrete I/O through a CiA 401 module (no part
+// present, the E-stop chain opening mid-job).
+#include "support/alloc_counter.hpp"
+#include "board/sim/sim_cell_board.hpp"
+#include "board/sim/sim_cia401_node.hpp"
+#include "common/files/cell_file.hpp"
+#include "common/files/data_paths.hpp"
+#include "host/job/job_codec.hpp"
+#include "firmware/fieldbus/cia401_io.hpp"
+#include "firmware/app/fw_config.hpp"
+#include "firmware/app/fw_runtime.hpp"
+#include "board/sim/inproc_can_bus.hpp"
+#include "host/plan/planner.hpp"
+#include "support/paper_job.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <string>
+#include <vector>
+
+using namespace coweld;
+using namespace coweld::fw;
+using coweld::sim::InprocCanBus;
+
+namespace {
+
+using test::paper_job_bytes;
+
+std::string describe(FwRuntime& rt) {
+  char buf[256];
+  format_fault(rt.controller().machine().latched_cause(), buf, sizeof buf);
+  return std::string(to_string(rt.controller().state())) + " (" + buf + ")";
+}
+
+bool stage(FwRuntime& rt, const std::vector<std::uint8_t>& bytes, std::uint8_t& slot, std::string& why) {
+  slot = rt.store().staging_slot();
+  if (slot == kNoSlot) {
+    why = "no staging slot";
+    return false;
+  }
+  auto buf = rt.store().buffer(slot);
+  std::memcpy(buf.data(), bytes.data(), bytes.size());
+  JobView view;
+  const JobResult res = view.open(buf.first(bytes.size()));
+  if (!res.ok()) {
+    why = res.what();
+    return false;
+  }
+  char text[256] = {};
+  const bool ok = rt.controller().admit(slot, view, text, sizeof text);
+  why = text;
+  return ok;
+}
+
+/// A runtime with the paper job loaded and started, run until `until`.
+class Running : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    rt_ = std::make_unique<FwRuntime>(read_fw_config(data_dir() / "controllers" / "paper-sim.yaml"), RuntimeOptions{});
+    rt_->start_inline();
+    cycles_until(State::kIdle, 400);
+    std::uint8_t slot = 0;
+    std::string why;
+    ASSERT_TRUE(stage(*rt_, paper_job_bytes(), slot, why)) << why;
+    ASSERT_TRUE(c().post(Command{CommandKind::kLoad, 1, slot}));
+    rt_->run_cycles(1);
+    ASSERT_EQ(c().state(), State::kJobLoaded) << describe(*rt_);
+    ASSERT_TRUE(c().post(Command{CommandKind::kStart, 2, 0}));
+  }
+
+  CellController& c() { return rt_->controller(); }
+  sim::SimCellBoard& board() { return *rt_->sim_board(); }
+
+  /// Runs until the state is s; returns false after `limit` cycles.
+  bool cycles_until(State s, std::uint64_t limit) {
+    for (std::uint64_t k = 0; k < limit; ++k) {
+      if (c().state() == s) return true;
+      rt_->run_cycles(1);
+      drain();
+    }
+    return c().state() == s;
+  }
+  void run(std::uint64_t n) {
+    for (std::uint64_t k = 0; k < n; ++k) {
+      rt_->run_cycles(1);
+      drain();
+    }
+  }
+  void drain() {
+    TelemetrySample t;
+    while (c().pop_telemetry(t)) last_ = t;
+  }
+  /// The latest status (read_status only reports what is new since the last read).
+  ControllerStatus status() {
+    c().read_status(status_);
+    return status_;
+  }
+
+  std::unique_ptr<FwRuntime> rt_;
+  TelemetrySample last_;
+  ControllerStatus status_;
+};
+
+}  // namespace
+
+TEST_F(Running, WholeJobThroughTheExecutiveAllocatesNothing_alloc) {
+  // Warm-up: the first cycles of each phase are where lazy allocations would hide; they are
+  // counted too (the counter is armed for the whole job after the start command).
+  long allocations = 0;
+  std::uint64_t cycles = 0;
+  {
+    test::AllocCounter counter;
+    while (c().state() != State::kDone && c().state() != State::kFault && cycles < 40000) {
+      rt_->run_cycles(1);
+      ++cycles;
+      if (c().telemetry_dropped() > 0) break;  // the ring must not fill: drained below
+      if ((cycles & 1023) == 0) {
+        counter.pause();
+        drain();
+        counter.resume();
+      }
+    }
+    allocations = counter.count();
+  }
+  ASSERT_EQ(c().state(), State::kDone) << describe(*rt_);
+  EXPECT_GT(cycles, 10000u);
+  EXPECT_EQ(allocations, 0) << "over " << cycles << " cycles";
+}
+
+TEST_F(Running, PauseHoldsAlongThePathAndResumeContinues) {
+  ASSERT_TRUE(cycles_until(State::kWeld, 3000)) << describe(*rt_);
+  run(200);
+  ASSERT_TRUE(board().arc());
+  ASSERT_TRUE(c().post(Command{CommandKind::kPause, 3, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::kPaused);
+  // The rate ramps down over the stop time (0.5 s = 100 cycles), never a step.
+  double prev = c().path().rate;
+  for (int k = 0; k < 120; ++k) {
+    run(1);
+    EXPECT_LE(c().path().rate, prev + 1e-12);
+    EXPECT_GE(c().path().rate, prev - 0.0101);
+    prev = c().path().rate;
+  }
+  EXPECT_EQ(c().path().rate, 0.0);
+  EXPECT_FALSE(board().arc());
+  const double s_hold = c().path().s;
+  run(200);
+  EXPECT_EQ(c().path().s, s_hold);
+  EXPECT_TRUE(last_.closed_chain);  // force control stays on while paused
+  ASSERT_TRUE(c().post(Command{CommandKind::kResume, 4, 0}));
+  run(150);
+  EXPECT_EQ(c().state(), State::kWeld);
+  EXPECT_TRUE(board().arc());
+  EXPECT_GT(c().path().s, s_hold);
+  EXPECT_TRUE(cycles_until(State::kDone, 20000)) << describe(*rt_);
+}
+
+TEST_F(Running, StopDeceleratesAlongThePathThenDrivesOff) {
+  ASSERT_TRUE(cycles_until(State::kApproach, 1000)) << describe(*rt_);
+  run(150);
+  ASSERT_TRUE(c().post(Command{CommandKind::kStop, 3, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::kStopping);
+  EXPECT_TRUE(cycles_until(State::kJobLoaded, 200)) << describe(*rt_);
+  EXPECT_EQ(c().path().rate, 0.0);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(c().master(r).request(), DriveRequest::kDisabled);
+  // The robots are no longer at the job's start: a new start is refused, not executed.
+  ASSERT_TRUE(c().post(Command{CommandKind::kStart, 4, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::kJobLoaded);
+  EXPECT_EQ(status().last_result, CommandResult::kRejected);
+  EXPECT_EQ(status().last_command_id, 4u);
+}
+
+TEST_F(Running, EstopCommandQuickStopsAndResetReturnsToJobLoaded) {
+  ASSERT_TRUE(cycles_until(State::kWeld, 3000)) << describe(*rt_);
+  ASSERT_TRUE(c().post(Command{CommandKind::kEstop, 3, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::kEstop);
+  EXPECT_EQ(c().machine().latched_cause().kind, FaultKind::kEstopCommand);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(c().master(r).request(), DriveRequest::kQuickStop);
+  EXPECT_FALSE(board().arc());
+  ASSERT_TRUE(c().post(Command{CommandKind::kReset, 4, 0}));
+  run(2);
+  EXPECT_EQ(c().state(), State::kJobLoaded) << describe(*rt_);
+}
+
+TEST_F(Running, EstopInputLatchesUntilReleasedAndReset) {
+  ASSERT_TRUE(cycles_until(State::kApproach, 1000)) << describe(*rt_);
+  board().set_estop_input(true);
+  run(1);
+  EXPECT_EQ(c().state(), State::kEstop);
+  EXPECT_EQ(c().machine().latched_cause().kind, FaultKind::kEstopInput);
+  ASSERT_TRUE(c().post(Command{CommandKind::kReset, 3, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::kEstop);  // still open: reset refused
+  EXPECT_EQ(status().last_result, CommandResult::kRejected);
+  board().set_estop_input(false);
+  run(1);
+  ASSERT_TRUE(c().post(Command{CommandKind::kReset, 4, 0}));
+  run(1);
+  EXPECT_EQ(c().state(), State::kJobLoaded) << describe(*rt_);
+}
+
+TEST_F(Running, DriveEmergencyDuringWeldFaultsNamingRobotAndAxis) {
+  ASSERT_TRUE(cycles_until(State::kWeld, 3000)) << describe(*rt_);
+  run(100);
+  board().drives(1).drive(2).inject_emcy(0x8611, 0x01, true);  // robot2 J3: following error
+  ASSERT_TRUE(cycles_until(State::kFault, 20)) << describe(*rt_);
+  const FaultCause f = c().machine().latched_cause();
+  EXPECT_EQ(f.kind, FaultKind::kDriveFault);
+  EXPECT_EQ(f.robot, 1);
+  EXPECT_EQ(f.axis, 2);
+  char text[200];
+  format_fault(f, text, sizeof text);
+  EXPECT_NE(std::string(text).find("robot2"), std::string::npos) << text;
+  EXPECT_FALSE(board().arc());
+  // The others stop along the path, then every drive is switched off.
+  run(200);
+  EXPECT_EQ(c().path().rate, 0.0);
+  for (int r = 0; r < 3; ++r) EXPECT_NE(c().master(r).request(), DriveRequest::kEnabled) << "robot " << r + 1;
+}
+
+TEST_F(Running, SilentForceSensorIsAFaultWithinItsTimeout) {
+  ASSERT_TRUE(cycles_until(State::kWeld, 3000)) << describe(*rt_);
+  run(50);
+  board().ft_server(0)->halt();
+  std::uint64_t n = 0;
+  while (c().state() == State::kWeld && n < 50) {
+    run(1);
+    ++n;
+  }
+  EXPECT_EQ(c().state(), State::kFault);
+  EXPECT_LE(n, 5u);  // ft_timeout_cycles = 3: the fourth silent cycle trips
+  EXPECT_EQ(c().machine().latched_cause().kind, FaultKind::kFtTimeout);
+  EXPECT_EQ(c().machine().latched_cause().sensor, 0);
+}
+
+TEST_F(Running, LoadWhileWeldingIsBusyAndTheRunningJobIsUntouched) {
+  ASSERT_TRUE(cycles_until(State::kWeld, 3000)) << describe(*rt_);
+  const std::uint8_t active = rt_->store().active_slot();
+  const std::uint64_t gen = rt_->store().generation();
+  std::uint8_t slot = 0;
+  std::string why;
+  ASSERT_TRUE(stage(*rt_, paper_job_bytes(), slot, why)) << why;
+  EXPECT_NE(slot, active);
+  ASSERT_TRUE(c().post(Command{CommandKind::kLoad, 9, slot}));
+  run(1);
+  EXPECT_EQ(c().state(), State::kWeld);
+  EXPECT_EQ(status().last_result, CommandResult::kBusy);
+  EXPECT_EQ(rt_->store().active_slot(), active);
+  EXPECT_EQ(rt_->store().generation(), gen);
+  EXPECT_FALSE(rt_->store().load_pending());  // the staging slot is free again
+  EXPECT_TRUE(cycles_until(State::kDone, 20000)) << describe(*rt_);
+}
+
+// The simulated cell's discrete I/O behind a (simulated) CiA 401 module, as on the linux board:
+// the controller talks to firmware/fieldbus/cia401_io; outputs reach the cell's plant too (the grasp
+// needs them) and only the module's inputs count.
+class ModuleInFrontOfCell final : public board::BoardIo {
+ public:
+  static constexpr double kPeriod = 0.005;  // paper-sim's
+
+  ModuleInFrontOfCell() : node_(node_config(), bus_.device()) {
+    Cia401IoConfig c;
+    c.node = 32;
+    c.output_bytes = 2;
+    c.input_bytes = 2;
+    c.gripper[0] = {0, false};
+    c.gripper[1] = {1, false};
+    c.clamp = {2, false};
+    c.arc = {3, false};
+    c.part_present = {0, false};
+    c.estop_chain_ok = {1, false};
+    for (std::size_t r = 0; r < 3; ++r) c.collision[r] = {static_cast<std::int8_t>(4 + r), false};
+    c.heartbeat_producer_ms = 20;
+    c.tpdo_event_timer_ms = 20;
+    configured_ = io_.configure(c, bus_.master()) == Cia401Status::kOk;
+    node_.set_input(1, true);  // chain closed
+  }
+  static sim::SimCia401Config node_config() {
+    sim::SimCia401Config s;
+    s.node = 32;
+    return s;
+  }
+  bool configured() const { return configured_; }
+  void attach(sim::SimCellBoard& cell) { cell_ = &cell; }
+  /// Before the controller runs: start the module and cycle it until it is up.
+  bool bring_up() {
+    io_.start();
+    for (int k = 0; k < 200 && io_.estop_input(); ++k) cycle();
+    return !io_.estop_input();
+  }
+  sim::SimCia401Node& node() { return node_; }
+  Cia401Io& io() { return io_; }
+
+  void cycle() noexcept override {
+    node_.step(t_);  // answers what the driver sent last cycle
+    t_ += kPeriod;
+    io_.cycle();
+  }
+  void set_gripper(int robot, bool closed) noexcept override {
+    io_.set_gripper(robot, closed);
+    cell_->set_gripper(robot, closed);
+  }
+  void set_fixture_clamp(bool clamped) noexcept override {
+    io_.set_fixture_clamp(clamped);
+    cell_->set_fixture_clamp(clamped);
+  }
+  void set_arc(bool on) noexcept override {
+    io_.set_arc(on);
+    cell_->set_arc(on);
+  }
+  bool workpiece_at_start(const Pose& t_wo) noexcept override {
+    return io_.workpiece_at_start(t_wo) && cell_->workpiece_at_start(t_wo);
+  }
+  bool estop_input() const noexcept override { return io_.estop_input(); }
+  std::uint32_t collision_inputs() const noexcept override { return io_.collision_inputs(); }
+
+ private:
+  InprocCanBus bus_;
+  Cia401Io io_;
+  sim::SimCia401Node node_;
+  sim::SimCellBoard* cell_ = nullptr;
+  double t_ = 0.0;
+  bool configured_ = false;
+};
+
+class ThroughIoModule : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(module_.configured());
+    RuntimeOptions o;
+    o.sim_io = &module_;
+    rt_ = std::make_unique<FwRuntime>(read_fw_config(data_dir() / "controllers" / "paper-sim.yaml"), o);
+    module_.attach(*rt_->sim_board());
+    ASSERT_TRUE(module_.bring_up());
+    rt_->start_inline();
+    ASSERT_TRUE(until(State::kIdle, 400)) << describe(*rt_);
+    std::uint8_t slot = 0;
+    std::string why;
+    ASSERT_TRUE(stage(*rt_, paper_job_bytes(), slot, why)) << why;
+    ASSERT_TRUE(rt_->controller().post(Command{CommandKind::kLoad, 1, slot}));
+    run(1);
+    ASSERT_EQ(rt_->controller().state(), State::kJobLoaded) << describe(*rt_);
+  }
+  bool until(State s, int limit) {
+    for (int k = 0; k < limit && rt_->controller().state() != s; ++k) run(1);
+    return rt_->controller().state() == s;
+  }
+  void run(int n) {
+    TelemetrySample t;
+    for (int k = 0; k < n; ++k) {
+      rt_->run_cycles(1);
+      while (rt_->controller().pop_telemetry(t)) {}
+    }
+  }
+
+  ModuleInFrontOfCell module_;  // outlives the runtime
+  std::unique_ptr<FwRuntime> rt_;
+};
+
+TEST_F(ThroughIoModule, NoPartPresentNoApproach) {
+  ASSERT_FALSE(module_.io().part_present());
+  ASSERT_TRUE(rt_->controller().post(Command{CommandKind::kStart, 2, 0}));
+  // Up through enabling and ready; the approach begins only with the part in the fixture.
+  for (int k = 0; k < 2000 && rt_->controller().state() != State::kFault; ++k) {
+    run(1);
+    ASSERT_NE(rt_->controller().state(), State::kApproach) << "approach without a part";
+  }
+  EXPECT_EQ(rt_->controller().state(), State::kFault) << describe(*rt_);
+  EXPECT_EQ(rt_->controller().machine().latched_cause().kind, FaultKind::kSoftware);
+  EXPECT_FALSE(module_.node().output(3));  // no arc
+}
+
+TEST_F(ThroughIoModule, ChainOpeningMidJobStopsTheRobots) {
+  module_.node().set_input(0, true);  // part present
+  ASSERT_TRUE(rt_->controller().post(Command{CommandKind::kStart, 2, 0}));
+  ASSERT_TRUE(until(State::kApproach, 2000)) << describe(*rt_);
+  run(100);
+  ASSERT_EQ(rt_->controller().state(), State::kApproach) << describe(*rt_);
+  module_.node().set_input(1, false);  // E-stop pressed: the chain opens
+  int n = 0;
+  while (rt_->controller().state() != State::kEstop && n < 50) {
+    run(1);
+    ++n;
+  }
+  ASSERT_EQ(rt_->controller().state(), State::kEstop) << describe(*rt_);
+  EXPECT_LE(n, 3);  // the module sends the change at once; the driver reads it the next cycle
+  EXPECT_EQ(rt_->controller().machine().latched_cause().kind, FaultKind::kEstopInput);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(rt_->controller().master(r).request(), DriveRequest::kQuickStop);
+  run(2);
+  EXPECT_FALSE(module_.node().output(3));  // arc off on the wire
+  EXPECT_EQ(module_.io().trip(), Cia401Trip::kChainOpen);
+}
+
+TEST(FwAdmission, RefusesAJobForAnotherCell) {
+  FwRuntime rt(read_fw_config(data_dir() / "controllers" / "paper-sim.yaml"), RuntimeOptions{});
+  JobView view;
+  ASSERT_TRUE(view.open(paper_job_bytes()).ok());
+  Job job = to_job(view);
+  job.robots[1].name = "robot9";
+  const std::vector<std::uint8_t> other = encode_job(job);
+  std::uint8_t slot = 0;
+  std::string why;
+  EXPECT_FALSE(stage(rt, other, slot, why));
+  EXPECT_NE(why.find("robot9"), std::string::npos) << why;
+  EXPECT_FALSE(rt.store().load_pending());
+  job = to_job(view);
+  job.header.period = 0.004;
+  for (std::size_t k = 0; k < job.samples.size(); ++k) job.samples[k].t = 0.004 * static_cast<double>(k);
+  EXPECT_FALSE(stage(rt, encode_job(job), slot, why));
+  EXPECT_NE(why.find("period"), std::string::npos) << why;
+}
