@@ -289,8 +289,8 @@ bool check_preamble(std::span<const std::uint8_t> bytes, JobResult& r, Layout& l
   const std::uint32_t version = ld_u32(p + L::kVersionOffset);
   if (version < kJobOldestFormatVersion || version > kJobFormatVersion)
     return fail(r, JobErrc::kBadVersion, w, "version", L::kVersionOffset,
-                "format version %u is not supported (this build reads versions %u to %u)", version,
-                kJobOldestFormatVersion, kJobFormatVersion);
+                "format version %u is not supported (this build reads versions %u to %u)", unsigned(version),
+                unsigned(kJobOldestFormatVersion), unsigned(kJobFormatVersion));
   layout.version = version;
   const u64 total = ld_u64(p + L::kTotalSizeOffset);
   if (total > kJobMaxFileSize)
@@ -310,7 +310,8 @@ bool check_preamble(std::span<const std::uint8_t> bytes, JobResult& r, Layout& l
   const std::uint32_t computed = crc32(bytes.first(end));
   if (stored != computed)
     return fail(r, JobErrc::kBadCrc, w, "crc", end,
-                "stored CRC-32 0x%08x, computed 0x%08x: the file is corrupt", stored, computed);
+                "stored CRC-32 0x%08x, computed 0x%08x: the file is corrupt", unsigned(stored),
+                unsigned(computed));
   return true;
 }
 
@@ -364,7 +365,7 @@ bool check_head_counts(const std::uint8_t* p, const Where& w, JobResult& r,
   if (robot_count < 1 || robot_count > kJobMaxRobots)
     return fail(r, robot_count < 1 ? JobErrc::kBadValue : JobErrc::kOverLimit, w, "robot_count",
                 h + L::kHeadRobotCount, "%llu robots, allowed 1 to %u",
-                static_cast<ull>(robot_count), kJobMaxRobots);
+                static_cast<ull>(robot_count), unsigned(kJobMaxRobots));
   if (sample_count < 1 || sample_count > kJobMaxSamples)
     return fail(r, sample_count < 1 ? JobErrc::kBadValue : JobErrc::kOverLimit, w,
                 "sample_count", h + L::kHeadSampleCount, "%llu samples, allowed 1 to %llu",
@@ -372,7 +373,7 @@ bool check_head_counts(const std::uint8_t* p, const Where& w, JobResult& r,
   if (event_count > kJobMaxEvents)
     return fail(r, JobErrc::kOverLimit, w, "event_count", h + L::kHeadEventCount,
                 "%llu events, allowed at most %u", static_cast<ull>(event_count),
-                kJobMaxEvents);
+                unsigned(kJobMaxEvents));
   return true;
 }
 
@@ -391,11 +392,11 @@ bool check_sections(const std::uint8_t* p, u64 end, JobResult& r, Layout& layout
     const std::uint32_t id = ld_u32(p + pos);
     if (id != kSections[s].id)
       return fail(r, JobErrc::kBadSection, w, "id", pos,
-                  "found section id 0x%08x where section %zu '%s' must be", id, s,
+                  "found section id 0x%08x where section %zu '%s' must be", unsigned(id), s,
                   kSections[s].name);
     if (ld_u32(p + pos + 4) != 0)
       return fail(r, JobErrc::kBadSection, w, "flags", pos + 4, "flags 0x%08x, must be 0",
-                  ld_u32(p + pos + 4));
+                  unsigned(ld_u32(p + pos + 4)));
     const u64 length = ld_u64(p + pos + 8);
     const u64 left = end - pos - L::kSectionHeaderSize;
     if (length > left)
@@ -575,13 +576,13 @@ bool check_events(const FileCheck& f) noexcept {
     const std::uint8_t kind = ld_u8(p + o + L::kEventKind);
     if (sample >= sample_count)
       return fail(r, JobErrc::kBadValue, w, "sample", o + L::kEventSample,
-                  "sample index %u is out of range (%llu samples)", sample,
+                  "sample index %u is out of range (%llu samples)", unsigned(sample),
                   static_cast<ull>(sample_count));
     if (sample < previous_event_sample)
       return fail(r, JobErrc::kBadValue, w, "sample", o + L::kEventSample,
                   "sample index %u is before that of the previous event (%u): events must be "
                   "sorted",
-                  sample, previous_event_sample);
+                  unsigned(sample), unsigned(previous_event_sample));
     previous_event_sample = sample;
     if (robot != kJobNoRobot && robot >= robot_count)
       return fail(r, JobErrc::kBadValue, w, "robot", o + L::kEventRobot,

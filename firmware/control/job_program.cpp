@@ -41,7 +41,7 @@ bool make_job_program(const JobView& job, std::span<const RobotModel* const> mod
   if (nr == 0 || nr > static_cast<std::uint32_t>(kMaxCellRobots)) return fail(why, n, "job: robot count outside 1..8");
   if (models.size() != nr) {
     if (why != nullptr && n > 0) {
-      std::snprintf(why, n, "job: %u robots, the controller has %zu", nr, models.size());
+      std::snprintf(why, n, "job: %u robots, the controller has %zu", unsigned(nr), models.size());
     }
     return false;
   }

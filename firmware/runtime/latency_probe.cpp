@@ -86,8 +86,8 @@ LatencyReport LatencyProbe::run(board::BoardClock& clock, const LatencyProbeConf
   rep.histogram_latency_p999_ns = st.latency().percentile_ns(0.999);
   rep.histogram_latency_max_ns = st.latency().max_ns();
   rep.wall_ns = used_ > 0 ? rec.last_end - rec.first_due : 0;
-  rep.latency = distribution_of({latency_.data(), used_});
-  rep.compute = distribution_of({compute_.data(), used_});
+  rep.latency = distribution_of({latency_.data(), static_cast<std::size_t>(used_)});
+  rep.compute = distribution_of({compute_.data(), static_cast<std::size_t>(used_)});
   return rep;
 }
 

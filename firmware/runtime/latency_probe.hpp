@@ -77,8 +77,8 @@ class LatencyProbe {
 
   /// The raw samples of the last run, in cycle order until run() sorts them: valid
   /// (sorted) after run() returned.
-  std::span<const std::int64_t> latencies() const noexcept { return {latency_.data(), used_}; }
-  std::span<const std::int64_t> compute_times() const noexcept { return {compute_.data(), used_}; }
+  std::span<const std::int64_t> latencies() const noexcept { return {latency_.data(), static_cast<std::size_t>(used_)}; }
+  std::span<const std::int64_t> compute_times() const noexcept { return {compute_.data(), static_cast<std::size_t>(used_)}; }
 
  private:
   struct Recorder;
