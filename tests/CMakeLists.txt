@@ -32,7 +32,10 @@ set(COWELD_SLOW_TESTS test_fw_runtime test_fw_controller_paths test_sim_scenario
 
 set(coweld_layer_libs_common coweld_common)
 set(coweld_layer_libs_board coweld_board_linux coweld_board_sim coweld_board_null)
-set(coweld_layer_libs_firmware coweld_fw_app coweld_board_null)
+# Firmware tests link the RT core and the boards; those of the comms thread or the app
+# (a test that includes firmware/link/ or firmware/app/) get coweld_fw_app as well, so the
+# TSan stage's firmware tests build no LCM or configuration code.
+set(coweld_layer_libs_firmware coweld_fw_rt coweld_board_sim coweld_board_linux coweld_board_null)
 set(coweld_layer_libs_host coweld_host)
 set(coweld_layer_libs_integration coweld_host coweld_board_linux coweld_board_null)
 set(coweld_layer_libs_cli coweld_host)
@@ -48,8 +51,12 @@ foreach(layer common board firmware host integration cli)
   foreach(src IN LISTS test_sources)
     get_filename_component(name "${src}" NAME_WE)
     add_executable(${name} "${src}")
+    file(READ "${src}" test_text)
     target_link_libraries(${name} PRIVATE ${coweld_layer_libs_${layer}} GTest::gtest GTest::gtest_main GTest::gmock
       PkgConfig::KDL_PC coweld_warnings)
+    if(layer STREQUAL "firmware" AND test_text MATCHES "#include \"firmware/(app|link)/")
+      target_link_libraries(${name} PRIVATE coweld_fw_app)
+    endif()
     target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
     # The code under test is built as configured (Release: -O3); the test files themselves at
     # -O1 compile about twice as fast, which keeps a clean CI build short on 2 cores.
@@ -60,7 +67,6 @@ foreach(layer common board firmware host integration cli)
     if(name IN_LIST COWELD_SLOW_TESTS)
       list(APPEND labels slow)
     endif()
-    file(READ "${src}" test_text)
     if(test_text MATCHES "support/paper_job\\.hpp|COWELD_PAPER_JOB|COWELD_PAPER_CLEAR_LINUX_JOB")
       add_dependencies(${name} coweld_test_paper_job)
       target_compile_definitions(${name} PRIVATE COWELD_PAPER_JOB="${COWELD_PAPER_JOB}"
@@ -78,6 +84,31 @@ foreach(layer common board firmware host integration cli)
       "if(DEFINED ${name}_TESTS)\n  set_tests_properties(\${${name}_TESTS} PROPERTIES LABELS \"${labels}\")\nendif()\n")
   endforeach()
 endforeach()
+
+# The bare-metal image's run, natively (firmware/image): its data generated from the shipped
+# controller configuration and the paper job, its test built plain and with an injected
+# allocation in the cycle (which must fail).
+set(COWELD_IMAGE_DATA "${CMAKE_CURRENT_BINARY_DIR}/image_data.cpp")
+set(COWELD_IMAGE_SAMPLES 400)
+add_executable(make_image_data support/make_image_data.cpp)
+target_link_libraries(make_image_data PRIVATE coweld_host coweld_warnings)
+add_custom_command(OUTPUT "${COWELD_IMAGE_DATA}"
+  COMMAND make_image_data "${COWELD_DATA_DIR}/controllers/paper-sim.yaml" "${COWELD_PAPER_JOB}"
+    ${COWELD_IMAGE_SAMPLES} "${COWELD_IMAGE_DATA}"
+  DEPENDS make_image_data "${COWELD_PAPER_JOB}" "${COWELD_DATA_DIR}/controllers/paper-sim.yaml"
+  COMMENT "make_image_data: the bare-metal image's cell and job" VERBATIM)
+add_custom_target(coweld_image_data DEPENDS "${COWELD_IMAGE_DATA}")
+target_sources(test_rt_image PRIVATE "${PROJECT_SOURCE_DIR}/firmware/image/image_run.cpp" "${COWELD_IMAGE_DATA}")
+add_executable(test_rt_image_inject_alloc firmware/test_rt_image.cpp
+  "${PROJECT_SOURCE_DIR}/firmware/image/image_run.cpp" "${COWELD_IMAGE_DATA}")
+target_compile_definitions(test_rt_image_inject_alloc PRIVATE COWELD_IMAGE_INJECT_ALLOC)
+target_link_libraries(test_rt_image_inject_alloc PRIVATE ${coweld_layer_libs_firmware} GTest::gtest GTest::gtest_main
+  coweld_warnings)
+target_include_directories(test_rt_image_inject_alloc PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+gtest_discover_tests(test_rt_image_inject_alloc TEST_SUFFIX .InjectedAllocation DISCOVERY_TIMEOUT 60
+  PROPERTIES TIMEOUT 600)
+string(APPEND coweld_label_script
+  "if(DEFINED test_rt_image_inject_alloc_TESTS)\n  set_tests_properties(\${test_rt_image_inject_alloc_TESTS} PROPERTIES LABELS \"unit;firmware\")\nendif()\n")
 
 file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/coweld_test_labels.cmake" "${coweld_label_script}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${CMAKE_CURRENT_BINARY_DIR}/coweld_test_labels.cmake")

@@ -86,7 +86,8 @@ class RtCoreOnNullBoard : public ::testing::Test {
       const JobRobotSample s0 = job.robot_sample(0, static_cast<std::uint32_t>(r));
       for (std::size_t a = 0; a < kAxes; ++a) {
         sim::SimDriveConfig d;
-        d.node = fr.nodes[a];
+        d.following_window = 1 << 30;  // the servo's lag is the controller's to judge
+      d.node = fr.nodes[a];
         d.initial_counts = static_cast<std::int32_t>(
             std::lround(s0.q[static_cast<Eigen::Index>(a)] * fr.counts_per_rad[static_cast<Eigen::Index>(a)])) +
             fr.zero_counts[a];
