@@ -32,10 +32,11 @@ set(COWELD_SLOW_TESTS test_fw_runtime test_fw_controller_paths test_sim_scenario
 
 set(coweld_layer_libs_common coweld_common)
 set(coweld_layer_libs_board coweld_board_linux coweld_board_sim coweld_board_null)
-# Firmware tests link the RT core and the boards; those of the comms thread or the app
-# (a test that includes firmware/link/ or firmware/app/) get coweld_fw_app as well, so the
-# TSan stage's firmware tests build no LCM or configuration code.
-set(coweld_layer_libs_firmware coweld_fw_rt coweld_board_sim coweld_board_linux coweld_board_null)
+# Firmware tests link the RT core, the simulated devices and the other boards; those of the
+# comms thread or the app (a test that includes firmware/link/ or firmware/app/) get
+# coweld_fw_app as well, and those of the simulated cell (plant, cell board, F/T sensor)
+# coweld_board_sim, so the TSan stage's firmware tests build no LCM, YAML or cell code.
+set(coweld_layer_libs_firmware coweld_fw_rt coweld_board_sim_devices coweld_board_linux coweld_board_null)
 set(coweld_layer_libs_host coweld_host)
 set(coweld_layer_libs_integration coweld_host coweld_board_linux coweld_board_null)
 set(coweld_layer_libs_cli coweld_host)
@@ -56,6 +57,9 @@ foreach(layer common board firmware host integration cli)
       PkgConfig::KDL_PC coweld_warnings)
     if(layer STREQUAL "firmware" AND test_text MATCHES "#include \"firmware/(app|link)/")
       target_link_libraries(${name} PRIVATE coweld_fw_app)
+    endif()
+    if(test_text MATCHES "#include \"board/sim/(cell_plant|sim_cell_board|sim_ft_server)")
+      target_link_libraries(${name} PRIVATE coweld_board_sim)
     endif()
     target_include_directories(${name} PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
     # The code under test is built as configured (Release: -O3); the test files themselves at
