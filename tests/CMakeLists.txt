@@ -30,7 +30,9 @@ add_custom_target(coweld_test_paper_job DEPENDS "${COWELD_PAPER_JOB}" "${COWELD_
 
 set(COWELD_SLOW_TESTS test_fw_runtime test_fw_controller_paths test_sim_scenario test_lcm_link test_two_process)
 
-set(coweld_layer_libs_common coweld_common)
+# Common tests link the RT-safe common code; those of the readers, models, link codec or
+# bus-load estimate (an include of common/files, model, link or can_bus_load) coweld_common.
+set(coweld_layer_libs_common coweld_common_rt)
 set(coweld_layer_libs_board coweld_board_linux coweld_board_sim coweld_board_null)
 # Firmware tests link the RT core, the simulated devices and the other boards; those of the
 # comms thread or the app (a test that includes firmware/link/ or firmware/app/) get
@@ -57,6 +59,9 @@ foreach(layer common board firmware host integration cli)
       PkgConfig::KDL_PC coweld_warnings)
     if(layer STREQUAL "firmware" AND test_text MATCHES "#include \"firmware/(app|link)/")
       target_link_libraries(${name} PRIVATE coweld_fw_app)
+    endif()
+    if(layer STREQUAL "common" AND test_text MATCHES "#include \"common/(files|model|link)/|can_bus_load")
+      target_link_libraries(${name} PRIVATE coweld_common)
     endif()
     if(test_text MATCHES "#include \"board/sim/(cell_plant|sim_cell_board|sim_ft_server)")
       target_link_libraries(${name} PRIVATE coweld_board_sim)
