@@ -95,7 +95,7 @@ SimCellBoard::SimCellBoard(const SimBoardConfig& config) : config_(config), plan
       fc.seed = config.plant.seed * 31 + i;
       r.ft_pipe = std::make_unique<InprocDatagramPipe>();
       // The sensor's end "listens" on the EtherDAQ port; the addresses are the pipe's only.
-      (void)r.ft_pipe->b().open("127.0.0.1", 49152);
+      (void)r.ft_pipe->b().open("127.0.0.1", etherdaq::kSensorPort);
       r.ft = std::make_unique<SimFtServer>(r.ft_pipe->b(), fc);
     }
     robots_.push_back(std::move(r));

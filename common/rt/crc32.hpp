@@ -14,8 +14,8 @@ namespace coweld {
 /// crc32(b, crc32(a)) == crc32(a followed by b).
 std::uint32_t crc32(std::span<const std::uint8_t> data, std::uint32_t crc = 0) noexcept;
 
-/// The same CRC without zlib (a 256-entry table built at compile time; ~4x slower than
-/// zlib's slicing, which only a host needs).
+/// The same CRC without zlib (a byte-wise 256-entry table built at compile time; slower than
+/// zlib's, which a host keeps).
 std::uint32_t crc32_portable(std::span<const std::uint8_t> data, std::uint32_t crc = 0) noexcept;
 
 }  // namespace coweld

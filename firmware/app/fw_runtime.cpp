@@ -122,7 +122,7 @@ FwRuntime::FwRuntime(const FwConfig& config, const RuntimeOptions& options) : co
       cc.robots[r].ft_link = sim_board->ft_link(static_cast<int>(r));
       if (cc.robots[r].ft.port == 0) {
         cc.robots[r].ft.address = "127.0.0.1";
-        cc.robots[r].ft.port = 49152;
+        cc.robots[r].ft.port = etherdaq::kSensorPort;
       }
     }
     clock_ = sim_board;

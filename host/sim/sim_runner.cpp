@@ -145,7 +145,6 @@ std::vector<PlantRobotSetup> plant_robots(const CellModel& cell, const Job& job,
                                           std::vector<std::size_t>& transfer) {
   const std::size_t nr = job.robots.size();
   std::vector<PlantRobotSetup> setups;
-  std::vector<int> transfer_of(nr, -1);
   for (std::size_t r = 0; r < nr; ++r) {
     PlantRobotSetup s;
     s.model = cr[r]->model;
@@ -158,7 +157,6 @@ std::vector<PlantRobotSetup> plant_robots(const CellModel& cell, const Job& job,
     if (s.has_ft_sensor) {
       if (!cr[r]->grasp) throw std::runtime_error("transfer robot " + cr[r]->name + " has no grasp in the cell");
       s.grip_in_object = cr[r]->grasp->tcp_in_object;
-      transfer_of[r] = static_cast<int>(transfer.size());
       transfer.push_back(r);
     }
     setups.push_back(std::move(s));

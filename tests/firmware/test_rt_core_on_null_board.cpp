@@ -104,13 +104,13 @@ class RtCoreOnNullBoard : public ::testing::Test {
       });
       cc.robots[r].bus = &robot->bus.master();
       if (cc.robots[r].has_ft) {
-        ASSERT_EQ(robot->ft_pipe.b().open(nullptr, 49152), board::DatagramStatus::kOk);
+        ASSERT_EQ(robot->ft_pipe.b().open(nullptr, etherdaq::kSensorPort), board::DatagramStatus::kOk);
         sim::SimFtServerConfig fc;
         fc.counts_per_force = fr.ft->counts_per_force;
         fc.counts_per_torque = fr.ft->counts_per_torque;
         robot->ft = std::make_unique<sim::SimFtServer>(robot->ft_pipe.b(), fc);
         cc.robots[r].ft_link = &robot->ft_pipe.a();
-        cc.robots[r].ft.port = 49152;
+        cc.robots[r].ft.port = etherdaq::kSensorPort;
       }
       cell_.robots.push_back(std::move(robot));
     }

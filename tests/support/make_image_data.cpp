@@ -111,7 +111,7 @@ int main(int argc, char** argv) try {
     }
     if (cr.has_ft) {
       o << "  cr.has_ft = true;\n  cr.ft.address = \"" << cr.ft.address << "\";\n  cr.ft.port = "
-        << (cr.ft.port != 0 ? cr.ft.port : 49152) << ";\n  cr.ft.counts_per_force = " << num(cr.ft.counts_per_force)
+        << (cr.ft.port != 0 ? cr.ft.port : etherdaq::kSensorPort) << ";\n  cr.ft.counts_per_force = " << num(cr.ft.counts_per_force)
         << ";\n  cr.ft.counts_per_torque = " << num(cr.ft.counts_per_torque) << ";\n  cr.ft.rate = " << num(cr.ft.rate)
         << ";\n";
     }
