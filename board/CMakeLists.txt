@@ -9,7 +9,8 @@ coweld_library(coweld_board_linux DIRS board/linux DEPS coweld_board_port)
 # image and the RT core's tests use them), and the simulated cell around them (plant, cell
 # board, F/T sensors), which reads the cell's models.
 set(coweld_sim_devices board/sim/inproc_can_bus.cpp board/sim/inproc_datagram.cpp
-  board/sim/sim_cia402_drive.cpp board/sim/sim_cia401_node.cpp board/sim/virtual_clock.cpp)
+  board/sim/sim_cia402_drive.cpp board/sim/sim_object_dictionary.cpp board/sim/sim_cia401_node.cpp
+  board/sim/virtual_clock.cpp)
 coweld_library(coweld_board_sim_devices FILES ${coweld_sim_devices} DEPS coweld_board_port)
 coweld_library(coweld_board_sim DIRS board/sim EXCLUDE ${coweld_sim_devices}
   DEPS coweld_board_sim_devices coweld_common)

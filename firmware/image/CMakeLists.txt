@@ -33,6 +33,7 @@ list(REMOVE_ITEM srcs "${root}/common/fieldbus/can_bus_load.cpp")  # host and co
 list(APPEND srcs
   "${root}/board/sim/inproc_can_bus.cpp" "${root}/board/sim/inproc_datagram.cpp"
   "${root}/board/sim/sim_cia402_drive.cpp"
+  "${root}/board/sim/sim_object_dictionary.cpp"
   "${CMAKE_CURRENT_SOURCE_DIR}/bare_metal_runtime.cpp" "${COWELD_IMAGE_DATA}")
 
 # Everything but the run, compiled once; two images link it: coweld-rt-image.elf, and
