@@ -83,7 +83,10 @@ SimCellBoard::SimCellBoard(const SimBoardConfig& config) : config_(config), plan
       d.node = rc.nodes[a];
       d.initial_counts = to_counts(rc, a, rc.setup.q0[static_cast<Eigen::Index>(a)]);
       d.heartbeat_period = rc.heartbeat_period;
-      d.following_window = 1 << 30;  // the plant's servo lag is the controller's to judge
+      // The factor group as a real drive of this scaling would report it (0x6092 feed per revolution).
+      d.counts_per_rev = static_cast<std::uint32_t>(
+          std::llround(std::abs(rc.counts_per_rad[static_cast<Eigen::Index>(a)]) * 2.0 * kPi));
+      d.fault = rc.drive_faults[a];
       d.seed = static_cast<std::uint32_t>(config.plant.seed + 7 * i + a);
       if (!r.drives->add(d)) throw std::runtime_error("sim board: robot " + std::to_string(i + 1) + " has a repeated node id");
     }

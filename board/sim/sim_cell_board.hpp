@@ -45,7 +45,8 @@ struct SimBoardRobot {
   std::array<std::uint8_t, kAxes> nodes{1, 2, 3, 4, 5, 6};
   Joints counts_per_rad = Joints::Constant(1048576.0 / (2.0 * kPi));
   std::array<std::int32_t, kAxes> zero_counts{};
-  double heartbeat_period = 0.05;   // s
+  double heartbeat_period = 0.0;    // s: the drives' factory 0x1017 (the controller writes its own)
+  std::array<SimDriveFaultKind, kAxes> drive_faults{};  // a misbehaving drive per axis (commissioning tests)
   // This robot's F/T sensor scaling (counts per N and per N m), as its controller expects.
   double ft_counts_per_force = etherdaq::kDefaultCountsPerForce;
   double ft_counts_per_torque = etherdaq::kDefaultCountsPerTorque;

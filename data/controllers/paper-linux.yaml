@@ -33,6 +33,7 @@ robots:
     counts_per_rad: [166886.05360752725, 166886.05360752725, 166886.05360752725,
                      166886.05360752725, 166886.05360752725, 166886.05360752725]
     zero_counts: [0, 0, 0, 0, 0, 0]
+    zero_calibrated: false       # placeholder zeros: measure each axis against a known pose, then true
     heartbeat_timeout: 0.2
     ft: {address: 192.168.1.11, port: 49152, counts_per_force: 1000000,
          counts_per_torque: 1000000, rate: 1000}
@@ -43,6 +44,7 @@ robots:
     counts_per_rad: [166886.05360752725, 166886.05360752725, 166886.05360752725,
                      166886.05360752725, 166886.05360752725, 166886.05360752725]
     zero_counts: [0, 0, 0, 0, 0, 0]
+    zero_calibrated: false       # placeholder zeros: measure each axis against a known pose, then true
     heartbeat_timeout: 0.2
     ft: {address: 192.168.1.12, port: 49152, counts_per_force: 1000000,
          counts_per_torque: 1000000, rate: 1000}
@@ -53,6 +55,7 @@ robots:
     counts_per_rad: [166886.05360752725, 166886.05360752725, 166886.05360752725,
                      166886.05360752725, 166886.05360752725, 166886.05360752725]
     zero_counts: [0, 0, 0, 0, 0, 0]
+    zero_calibrated: false       # placeholder zeros: measure each axis against a known pose, then true
     heartbeat_timeout: 0.2
 
 # The cell's discrete I/O: a CANopen CiA 401 module with 16 digital inputs and 16 digital

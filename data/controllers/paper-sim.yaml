@@ -29,6 +29,8 @@ robots:
                      166886.05360752725, 166886.05360752725, 166886.05360752725]
     zero_counts: [0, 0, 0, 0, 0, 0]
     heartbeat_timeout: 0.2
+    drives:
+      identity: {vendor: 0x000C0E1D, product: 0x00000402}   # the simulated servo (board/sim/sim_cia402_drive.hpp)
     ft: {address: 127.0.0.1, port: 0, rate: 1000}    # port 0: the simulated sensor
   - name: robot2              # transfer robot, holds pipe b
     model: er16-1600
@@ -38,6 +40,8 @@ robots:
                      166886.05360752725, 166886.05360752725, 166886.05360752725]
     zero_counts: [0, 0, 0, 0, 0, 0]
     heartbeat_timeout: 0.2
+    drives:
+      identity: {vendor: 0x000C0E1D, product: 0x00000402}   # the simulated servo (board/sim/sim_cia402_drive.hpp)
     ft: {address: 127.0.0.1, port: 0, rate: 1000}
   - name: robot3              # welding robot (torch): no F/T sensor
     model: ier8-720
@@ -47,6 +51,8 @@ robots:
                      166886.05360752725, 166886.05360752725, 166886.05360752725]
     zero_counts: [0, 0, 0, 0, 0, 0]
     heartbeat_timeout: 0.2
+    drives:
+      identity: {vendor: 0x000C0E1D, product: 0x00000402}   # the simulated servo (board/sim/sim_cia402_drive.hpp)
 
 sim:
   cell: paper.yaml            # next to this file's ../cells/, or a shipped cell name

@@ -186,10 +186,71 @@ FwFtConfig read_ft(const YamlValue& f, bool sim) {
   return ft;
 }
 
+cia402::ObjType read_obj_type(const YamlValue& v) {
+  const std::string t = v.choice({"u8", "i8", "u16", "i16", "u32", "i32"});
+  using cia402::ObjType;
+  return t == "u8" ? ObjType::kU8 : t == "i8" ? ObjType::kI8 : t == "u16" ? ObjType::kU16
+       : t == "i16" ? ObjType::kI16 : t == "u32" ? ObjType::kU32 : ObjType::kI32;
+}
+
+// One object of the drives section: [index, sub, type, value].
+cia402::ObjWrite read_drive_object(const YamlValue& v) {
+  const auto parts = v.items(4, 4);
+  cia402::ObjWrite w;
+  w.index = static_cast<std::uint16_t>(parts[0].integer_in(0x1000, 0xFFFF));
+  w.sub = static_cast<std::uint8_t>(parts[1].integer_in(0, 255));
+  w.type = read_obj_type(parts[2]);
+  const std::uint8_t n = cia402::size_of(w.type);
+  const bool is_signed = w.type == cia402::ObjType::kI8 || w.type == cia402::ObjType::kI16 ||
+                         w.type == cia402::ObjType::kI32;
+  const long long lo = is_signed ? -(1ll << (8 * n - 1)) : 0;
+  const long long hi = is_signed ? (1ll << (8 * n - 1)) - 1 : (1ll << (8 * n)) - 1;
+  w.value = cia402::obj_bits(w.type, parts[3].integer_in(lo, hi));
+  if (w.index < 0x2000 && w.index != cia402::kObjCyclePeriod && w.index != cia402::kObjProducerHeartbeat &&
+      w.index != cia402::kObjConsumerHeartbeat)
+    parts[0].fail("the communication objects below 0x2000 are the controller's to write (PDO mapping, "
+                  "identity): only 0x1006, 0x1016, 0x1017 may be given here");
+  return w;
+}
+
+std::uint32_t read_u32(const YamlValue& v) { return static_cast<std::uint32_t>(v.integer_in(0, 0xFFFFFFFFll)); }
+
+FwDrivesConfig read_drives(const YamlValue& d, const std::array<std::uint8_t, kAxes>& nodes) {
+  d.allow_keys({"identity", "objects", "check_units", "parking", "parking_tolerance", "master_node",
+                "master_heartbeat_period"});
+  FwDrivesConfig c;
+  if (const auto id = d.find("identity")) {
+    id->allow_keys({"device_type", "vendor", "product", "revision"});
+    if (const auto v = id->find("device_type")) {
+      c.identity.device_type = read_u32(*v);
+      if ((c.identity.device_type & 0xFFFF) != cia402::kDeviceProfile402)
+        v->fail("the low 16 bits of 0x1000 are the device profile: 0x0192 (CiA 402) for a drive");
+    }
+    if (const auto v = id->find("vendor")) c.identity.vendor = read_u32(*v);
+    if (const auto v = id->find("product")) c.identity.product = read_u32(*v);
+    if (const auto v = id->find("revision")) c.identity.revision = read_u32(*v);
+  }
+  if (const auto o = d.find("objects")) {
+    for (const YamlValue& item : o->items(0, cia402::kMaxDriveObjects)) c.objects.push_back(read_drive_object(item));
+  }
+  if (const auto v = d.find("check_units")) c.check_units = v->boolean();
+  if (const auto v = d.find("parking")) c.parking = v->joints();
+  if (const auto v = d.find("parking_tolerance")) c.parking_tolerance = v->number_in(1e-4, 1.0);
+  if (const auto v = d.find("master_node")) {
+    c.master_node = static_cast<std::uint8_t>(v->integer_in(1, 127));
+    for (std::size_t a = 0; a < nodes.size(); ++a)
+      if (nodes[a] == c.master_node)
+        v->fail("node " + std::to_string(c.master_node) + " is joint " + std::to_string(a + 1) +
+                "'s drive: the controller's heartbeat needs an id of its own");
+  }
+  if (const auto v = d.find("master_heartbeat_period")) c.master_heartbeat_period = v->number_in(0.0, 10.0);
+  return c;
+}
+
 FwRobotConfig read_robot(const YamlValue& r, const fs::path& dir, bool sim, double period,
                          std::uint32_t ft_timeout_cycles) {
   r.allow_keys({"name", "model", "can", "nodes", "counts_per_rad", "zero_counts",
-                "heartbeat_timeout", "ft"});
+                "heartbeat_timeout", "zero_calibrated", "drives", "ft"});
   FwRobotConfig robot;
   robot.name = r.at("name").text();
   const YamlValue model = r.at("model");
@@ -241,6 +302,14 @@ FwRobotConfig read_robot(const YamlValue& r, const fs::path& dir, bool sim, doub
     if (robot.heartbeat_timeout > 0 && robot.heartbeat_timeout < 2.0 * period) {
       h->fail("must be 0 (not monitored) or at least two cycles (" + ms(2.0 * period) + ")");
     }
+  }
+  robot.zero_calibrated = robot.can.kind == CanKind::kInproc;  // the simulated drives' zeros are exact
+  if (const auto z = r.find("zero_calibrated")) robot.zero_calibrated = z->boolean();
+  if (const auto d = r.find("drives")) robot.drives = read_drives(*d, robot.nodes);
+  try {
+    (void)canopen_config(robot, period, 0.0);
+  } catch (const std::runtime_error& e) {
+    (r.find("drives") ? *r.find("drives") : r).fail(e.what());
   }
   if (const auto f = r.find("ft")) {
     robot.ft = read_ft(*f, sim);
@@ -556,6 +625,50 @@ FwConfig read(const fs::path& file, bool check_load, bool read_key_file) {
 }
 
 }  // namespace
+
+CanopenMasterConfig canopen_config(const FwRobotConfig& r, double period, double following_window) {
+  CanopenMasterConfig c;
+  c.axis_count = kAxes;
+  c.master_node = r.drives.master_node;
+  c.master_heartbeat_period = r.drives.master_heartbeat_period;
+  for (int a = 0; a < kAxes; ++a) {
+    const auto k = static_cast<std::size_t>(a);
+    CanopenAxisConfig& ax = c.axes[k];
+    ax.node = r.nodes[k];
+    ax.counts_per_rad = r.counts_per_rad[a];
+    ax.zero_counts = r.zero_counts[k];
+    ax.heartbeat_timeout = r.heartbeat_timeout;
+    ax.zero_calibrated = r.zero_calibrated;
+    ax.has_limits = true;
+    ax.q_min = r.model.limits.lower[a];
+    ax.q_max = r.model.limits.upper[a];
+    if (r.drives.parking) {
+      ax.has_parking = true;
+      ax.parking = (*r.drives.parking)[a];
+      ax.parking_tolerance = r.drives.parking_tolerance;
+    }
+    ax.check_units = r.drives.check_units;
+    ax.identity = r.drives.identity;
+    for (const cia402::ObjWrite& w : r.drives.objects) {
+      if (!ax.objects.add(w.index, w.sub, w.type, w.value))
+        throw std::runtime_error("robot " + r.name + ": more than " + std::to_string(cia402::kMaxDriveObjects) +
+                                 " drive objects");
+    }
+  }
+  DefaultObjectsParams p;
+  p.period = period;
+  p.heartbeats_per_timeout = kHeartbeatsPerTimeout;
+  p.following_window = 2.0 * following_window;  // the drive's own check is the looser one
+  std::size_t bad = 0;
+  if (!default_objects(c, p, &bad))
+    throw std::runtime_error("robot " + r.name + " axis " + std::to_string(bad + 1) + " (node " +
+                             std::to_string(r.nodes[bad]) +
+                             "): the drive object list does not fit (more than " +
+                             std::to_string(cia402::kMaxDriveObjects) +
+                             " objects, a period that is not a whole number of microseconds, or a heartbeat "
+                             "over 65.535 s)");
+  return c;
+}
 
 FwConfig read_fw_config(const fs::path& file) { return read(file, true, true); }
 

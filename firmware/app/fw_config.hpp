@@ -39,6 +39,17 @@
 //       counts_per_rad: [83443.0, ...]   # one per joint; the sign sets the direction
 //       zero_counts: [0, 0, 0, 0, 0, 0]  # optional
 //       heartbeat_timeout: 0.2           # optional, s
+//       zero_calibrated: true            # the zeros were measured (default: true on the sim
+//                                        #   board's inproc bus, false elsewhere: no enable)
+//       drives:                          # optional: what bring-up writes and expects
+//         identity: {device_type: 0x00020192, vendor: 0x0000009A, product: 0x00030924}
+//         objects:                       # the drive's own objects, after (and over) the
+//           - [0x2100, 1, u16, 500]      #   generated list (firmware/fieldbus/canopen_master.hpp)
+//         check_units: true              # 0x6092 feed per revolution == |counts_per_rad| 2 pi
+//         parking: [0, -1.57, 1.57, 0, 0, 0]   # optional, rad: bring-up refused farther than
+//         parking_tolerance: 0.05              #   this from it
+//         master_node: 127               # the controller's heartbeat id on this bus
+//         master_heartbeat_period: 0.05  # s
 //       ft: {address: 192.168.1.10, port: 49152, counts_per_force: 1000000,
 //            counts_per_torque: 1000000, rate: 1000}   # transfer robots
 //   sim:                           # the simulated board only
@@ -63,6 +74,8 @@
 //       collision.robot1: {bit: 4, invert: true}   # optional, per robot
 
 #include "common/fieldbus/can_bus_load.hpp"
+#include "common/fieldbus/drive_setup.hpp"
+#include "firmware/fieldbus/canopen_master.hpp"
 #include "common/model/robot_model.hpp"
 #include "firmware/fieldbus/cia401_io.hpp"
 
@@ -94,6 +107,18 @@ struct FwFtConfig {
   double rate = 1000.0;  // Hz
 };
 
+/// What the controller writes into and expects from a robot's drives at bring-up, beyond the
+/// generated list (firmware/fieldbus/canopen_master.hpp default_objects).
+struct FwDrivesConfig {
+  cia402::DriveIdentity identity{};
+  std::vector<cia402::ObjWrite> objects;  // the configuration's own, in order
+  bool check_units = true;
+  std::optional<Joints> parking;
+  double parking_tolerance = 0.05;  // rad
+  std::uint8_t master_node = 127;
+  double master_heartbeat_period = 0.05;  // s
+};
+
 struct FwRobotConfig {
   std::string name;
   std::string model_name;  // as written (e.g. er16-1600)
@@ -103,6 +128,8 @@ struct FwRobotConfig {
   Joints counts_per_rad = Joints::Zero();
   std::array<std::int32_t, kAxes> zero_counts{};
   double heartbeat_timeout = 0.2;
+  bool zero_calibrated = false;
+  FwDrivesConfig drives;
   std::optional<FwFtConfig> ft;
 };
 
@@ -153,6 +180,11 @@ struct FwConfig {
 /// (the transfer robots), the arc output, the part-present and E-stop chain inputs, the
 /// module's heartbeat and TPDO timers shorter than the timeouts that watch them.
 FwConfig read_fw_config(const std::filesystem::path& file);
+
+/// The CANopen master's configuration of one robot's bus: nodes, scaling, joint limits from
+/// the model, and each axis's object list (default_objects + the drives section's objects).
+/// Throws std::runtime_error naming the robot and axis when a value does not fit its object.
+CanopenMasterConfig canopen_config(const FwRobotConfig& robot, double period, double following_window);
 
 // --- added by the deployment work (coweld busload shares the load model) ---------------------
 

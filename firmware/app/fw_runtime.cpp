@@ -30,20 +30,26 @@ class AbsentIo final : public board::BoardIo {
   std::uint32_t collision_inputs() const noexcept override { return 0; }
 };
 
-CanopenMasterConfig can_config(const FwRobotConfig& r) {
-  CanopenMasterConfig c;
-  c.axis_count = kAxes;
-  for (int a = 0; a < kAxes; ++a) {
-    CanopenAxisConfig& ax = c.axes[static_cast<std::size_t>(a)];
-    ax.node = r.nodes[static_cast<std::size_t>(a)];
-    ax.counts_per_rad = r.counts_per_rad[a];
-    ax.zero_counts = r.zero_counts[static_cast<std::size_t>(a)];
-    ax.heartbeat_timeout = r.heartbeat_timeout;
-  }
-  return c;
-}
-
 }  // namespace
+
+SimDriveFaultSpec parse_sim_drive_fault_spec(const std::string& text) {
+  const auto c1 = text.find(':');
+  const auto c2 = c1 == std::string::npos ? std::string::npos : text.find(':', c1 + 1);
+  if (c2 == std::string::npos || c1 == 0)
+    throw std::runtime_error("--sim-drive-fault '" + text + "': expected ROBOT:AXIS:KIND, e.g. robot2:3:no-csp");
+  SimDriveFaultSpec s;
+  s.robot = text.substr(0, c1);
+  const std::string axis = text.substr(c1 + 1, c2 - c1 - 1);
+  s.kind = text.substr(c2 + 1);
+  if (axis.size() != 1 || axis[0] < '1' || axis[0] > '6')
+    throw std::runtime_error("--sim-drive-fault '" + text + "': axis '" + axis + "' is not a joint 1..6");
+  s.axis = axis[0] - '0';
+  sim::SimDriveFaultKind k{};
+  if (!sim::parse_sim_drive_fault(s.kind, k) || k == sim::SimDriveFaultKind::kNone)
+    throw std::runtime_error("--sim-drive-fault '" + text + "': unknown kind '" + s.kind +
+                             "' (wrong-identity, abort-writes, no-bootup, no-csp)");
+  return s;
+}
 
 ControllerConfig controller_config(const FwConfig& config) {
   ControllerConfig c;
@@ -58,7 +64,7 @@ ControllerConfig controller_config(const FwConfig& config) {
     ControllerRobot cr;
     cr.name = r.name;
     cr.model = &r.model;
-    cr.can = can_config(r);
+    cr.can = canopen_config(r, config.period, config.safety.following_window);
     if (r.ft) {
       cr.has_ft = true;
       cr.ft.address = r.ft->address;
@@ -83,6 +89,11 @@ FwRuntime::FwRuntime(const FwConfig& config, const RuntimeOptions& options) : co
     sim::SimBoardConfig bc;
     bc.plant = sim::plant_config_from_cell(cell, config_.period, options.sim_substep);
     bc.speed = options.sim_speed;
+    for (const SimDriveFaultSpec& f : options.sim_drive_faults) {
+      bool known = false;
+      for (const FwRobotConfig& fr : config_.robots) known = known || fr.name == f.robot;
+      if (!known) throw std::runtime_error("--sim-drive-fault: no robot '" + f.robot + "' in " + config_.file.string());
+    }
     for (std::size_t r = 0; r < nr; ++r) {
       const FwRobotConfig& fr = config_.robots[r];
       const CellRobot* cr = cell.find(fr.name);
@@ -101,6 +112,12 @@ FwRuntime::FwRuntime(const FwConfig& config, const RuntimeOptions& options) : co
       sr.nodes = fr.nodes;
       sr.counts_per_rad = fr.counts_per_rad;
       sr.zero_counts = fr.zero_counts;
+      for (const SimDriveFaultSpec& f : options.sim_drive_faults) {
+        if (f.robot != fr.name) continue;
+        sim::SimDriveFaultKind k{};
+        if (!sim::parse_sim_drive_fault(f.kind, k)) throw std::runtime_error("sim drive fault kind '" + f.kind + "'");
+        sr.drive_faults[static_cast<std::size_t>(f.axis - 1)] = k;
+      }
       if (sr.setup.has_ft_sensor != fr.ft.has_value()) {
         throw std::runtime_error(config_.file.string() + ": robot " + fr.name +
                                  (fr.ft ? ": has an F/T sensor, but it is not a transfer robot in the sim cell"

@@ -27,6 +27,7 @@
 
 #include <atomic>
 #include <memory>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -44,6 +45,17 @@ class Cia401Io;
 
 enum class BoardKind : std::uint8_t { kSim, kLinux };
 
+/// A misbehaving simulated drive (`--sim-drive-fault ROBOT:AXIS:KIND`): robot name, joint
+/// 1..6, kind as board/sim/sim_cia402_drive.hpp names it (wrong-identity, abort-writes,
+/// no-bootup, no-csp).
+struct SimDriveFaultSpec {
+  std::string robot;
+  int axis = 1;
+  std::string kind;
+};
+/// Parses "robot2:3:no-csp"; throws std::runtime_error saying what is wrong.
+SimDriveFaultSpec parse_sim_drive_fault_spec(const std::string& text);
+
 struct RuntimeOptions {
   BoardKind board = BoardKind::kSim;
   double sim_speed = 0.0;          // sim: max virtual/wall time ratio, 0 = as fast as possible
@@ -52,6 +64,7 @@ struct RuntimeOptions {
   /// sim: the controller's discrete I/O instead of the simulated cell's (tests put a CiA 401
   /// module in front of the cell this way); nullptr = the cell's. Must outlive the runtime.
   board::BoardIo* sim_io = nullptr;
+  std::vector<SimDriveFaultSpec> sim_drive_faults;  // sim: drives that misbehave
 };
 
 /// The controller's configuration for the RT core, from the file's (robots, safety, timing).

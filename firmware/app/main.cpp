@@ -6,6 +6,8 @@
 //   coweld-fw --check-config FILE          parse and check a configuration, print a summary
 //   coweld-fw --print-state-machine        every transition, one per line
 //   coweld-fw --preflight --config FILE [--fix]   is this board ready? (firmware/app/preflight.hpp)
+//   coweld-fw --commission --config FILE [--board sim|linux] [--json] [--sim-drive-fault R:A:KIND]...
+//             bring every drive up without enabling it and report (firmware/app/commission.hpp)
 //
 // Start-up: read the configuration (every error names file, line and key), load the host's
 // public key (no key, no run: unsigned jobs are never accepted), build the board, the buses,
@@ -20,6 +22,7 @@
 #include "board/sim/sim_cell_board.hpp"
 #include "common/link/signing.hpp"
 #include "firmware/link/comms_thread.hpp"
+#include "firmware/app/commission.hpp"
 #include "firmware/app/fw_config.hpp"
 #include "firmware/app/fw_runtime.hpp"
 #include "firmware/app/preflight.hpp"
@@ -97,6 +100,9 @@ struct Args {
   std::string state_dir;
   bool preflight = false;
   bool preflight_fix = false;
+  bool commission = false;
+  bool json = false;
+  std::vector<std::string> sim_drive_faults;
 };
 
 /// Option parsing into `a`; an exit code when the program ends here (--help, --version, a
@@ -106,7 +112,14 @@ std::optional<int> parse_args(int argc, char** argv, Args& a) {
   app.set_version_flag("--version", "coweld-fw 0.1.0");
   app.add_flag("--print-state-machine", a.print_sm, "Print every transition of the state machine, one per line");
   app.add_flag("--preflight", a.preflight, "Check that this board is ready (kernel, limits, CPU, CAN, F/T); exit 1 on FAIL");
-  app.add_flag("--fix", a.preflight_fix, "With --preflight: bring the CAN interfaces up at the configured bitrate");
+  app.add_flag("--fix", a.preflight_fix, "With --preflight: fix the CAN interfaces (bitrate and up, restart-ms 100, txqueuelen 64)");
+  app.add_flag("--commission", a.commission,
+               "Bring every drive up (never enabled) and report identity, objects, mode, heartbeat, units, "
+               "position; exit 1 naming each drive that disagrees");
+  app.add_flag("--json", a.json, "With --commission: the report as JSON");
+  app.add_option("--sim-drive-fault", a.sim_drive_faults,
+                 "With --commission on the sim board: ROBOT:AXIS:KIND, a drive that misbehaves (wrong-identity, "
+                 "abort-writes, no-bootup, no-csp)");
   app.add_option("--check-config", a.check_config, "Check a configuration file and print a summary");
   app.add_option("--board", a.board, "sim | linux")->check(CLI::IsMember({"sim", "linux"}));
   app.add_option("--config", a.config_file, "Controller configuration file (coweld-fw/1)");
@@ -280,6 +293,22 @@ int main(int argc, char** argv) {
   if (!a.check_config.empty()) {
     print_summary(config);
     return 0;
+  }
+  if (a.commission) {
+    coweld::fw::CommissionOptions co;
+    co.board = a.board == "linux" ? coweld::fw::BoardKind::kLinux : coweld::fw::BoardKind::kSim;
+    co.json = a.json;
+    try {
+      for (const std::string& s : a.sim_drive_faults) co.sim_drive_faults.push_back(coweld::fw::parse_sim_drive_fault_spec(s));
+    } catch (const std::exception& e) {
+      std::cerr << "coweld-fw: " << e.what() << "\n";
+      return 2;
+    }
+    if (!co.sim_drive_faults.empty() && co.board != coweld::fw::BoardKind::kSim) {
+      std::cerr << "coweld-fw: --sim-drive-fault needs --board sim\n";
+      return 2;
+    }
+    return coweld::fw::commission_main(config, co, std::cout, std::cerr);
   }
   // Running the controller.
   if (!check_run_args(a, config)) return 2;

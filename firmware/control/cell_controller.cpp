@@ -22,22 +22,30 @@ bool all_operational(const std::vector<std::unique_ptr<CanopenMaster>>& masters)
   return true;
 }
 
-/// A master's latched fault as the supervisor's vocabulary: a silent drive is an E-stop
-/// class drive timeout, everything else a drive fault (code = the master's code).
+/// A master's latched fault as the supervisor's vocabulary: a silent drive or bus is an E-stop
+/// class drive timeout, a bring-up that did not finish an enable timeout, everything else a
+/// drive fault. measured = the master's code, limit = its detail (kind, node, object:
+/// canopen_fault.hpp pack_detail), which format_fault() prints.
 FaultCause cause_of(const CanopenMaster& m, int robot, std::uint64_t cycle) noexcept {
   const CanopenFault& f = m.fault();
   std::int16_t axis = kNoIndex;
   for (std::size_t a = 0; a < m.axis_count(); ++a) {
     if (m.axis(a).node == f.node) axis = static_cast<std::int16_t>(a);
   }
-  const bool silent = f.kind == CanopenFaultKind::kHeartbeatTimeout || f.kind == CanopenFaultKind::kPdoTimeout ||
-                      f.kind == CanopenFaultKind::kBusOff;
-  const FaultKind k = silent ? FaultKind::kDriveTimeout
-                      : (f.kind == CanopenFaultKind::kStartTimeout || f.kind == CanopenFaultKind::kTransitionTimeout)
-                          ? FaultKind::kEnableTimeout
-                          : FaultKind::kDriveFault;
+  FaultKind k = FaultKind::kDriveFault;
+  switch (f.kind) {
+    case CanopenFaultKind::kHeartbeatTimeout:
+    case CanopenFaultKind::kPdoTimeout:
+    case CanopenFaultKind::kBusOff:
+    case CanopenFaultKind::kBusError:
+    case CanopenFaultKind::kUnexpectedBoot: k = FaultKind::kDriveTimeout; break;
+    case CanopenFaultKind::kStartTimeout:
+    case CanopenFaultKind::kTransitionTimeout:
+    case CanopenFaultKind::kNoBootup: k = FaultKind::kEnableTimeout; break;
+    default: break;
+  }
   return make_fault(k, cycle, static_cast<std::int16_t>(robot), axis, kNoIndex, static_cast<double>(f.code),
-                    static_cast<double>(static_cast<int>(f.kind)));
+                    pack_detail(f));
 }
 
 }  // namespace
@@ -541,9 +549,10 @@ void CellController::safety(const CycleInfo& info) noexcept {
   for (int r = 0; r < nr_; ++r) {
     const auto i = static_cast<std::size_t>(r);
     in.q_measured[i] = q_meas_[i];
-    // A CSP drive applies a target at the SYNC after it was sent and reports the position
-    // reached at the SYNC after that: the measurement answers the target of two cycles ago.
-    in.q_commanded[i] = sent_[1][i];
+    // A CSP drive applies the target of cycle k at SYNC k+1 and samples the position at each
+    // SYNC; the sample of SYNC k+2 (the first the target moved) is read in cycle k+3: the
+    // measurement answers the target of three cycles ago (canopen_master.hpp, Timing).
+    in.q_commanded[i] = sent_[2][i];
     in.drive_age[i] = drive_age_[i];
     if (fts_[i]) {
       in.ft_wrench[i] = wrench_raw_[i] - tare_[i];
@@ -570,6 +579,7 @@ void CellController::safety(const CycleInfo& info) noexcept {
 }
 
 void CellController::write_outputs() noexcept {
+  sent_[2] = sent_[1];
   sent_[1] = sent_[0];
   for (int r = 0; r < nr_; ++r) {
     CanopenMaster& m = *masters_[static_cast<std::size_t>(r)];

@@ -188,7 +188,7 @@ class CellController {
   std::uint64_t cycles_ = 0;
   std::array<Joints, kMaxCellRobots> q_meas_{};
   std::array<Joints, kMaxCellRobots> q_cmd_{};
-  std::array<std::array<Joints, kMaxCellRobots>, 2> sent_{};  // targets sent 1 and 2 cycles ago
+  std::array<std::array<Joints, kMaxCellRobots>, 3> sent_{};  // targets sent 1, 2 and 3 cycles ago
   std::array<Vec6, kMaxCellRobots> wrench_raw_{};
   std::array<Vec6, kMaxCellRobots> tare_sum_{};
   std::array<Vec6, kMaxCellRobots> tare_{};

@@ -84,12 +84,29 @@ ImageResult run_image(std::uint64_t cycles, const ImageHooks& hooks) {
   for (std::size_t r = 0; r < im.robot_count; ++r) {
     ImageRobot& robot = im.robots[r];
     ControllerRobot& cr = cc.robots[r];
+    // What the controller's configuration reader adds (firmware/app/fw_config.cpp canopen_config):
+    // the zeros of a simulated drive are exact, the model's joint limits, the object lists.
+    for (std::size_t a = 0; a < kAxes; ++a) {
+      CanopenAxisConfig& ax = cr.can.axes[a];
+      ax.zero_calibrated = true;
+      ax.has_limits = true;
+      ax.q_min = cr.model->limits.lower[static_cast<Eigen::Index>(a)];
+      ax.q_max = cr.model->limits.upper[static_cast<Eigen::Index>(a)];
+    }
+    DefaultObjectsParams op;
+    op.period = cc.period;
+    op.following_window = 2.0 * cc.following_window;
+    if (!default_objects(cr.can, op)) {
+      res.what = "image cell: the drive object lists do not fit";
+      return res;
+    }
     const JobRobotSample s0 = job.robot_sample(0, static_cast<std::uint32_t>(r));
     for (std::size_t a = 0; a < kAxes; ++a) {
       const CanopenAxisConfig& ax = cr.can.axes[a];
       sim::SimDriveConfig d;
       d.following_window = 1 << 30;  // the servo's lag is the controller's to judge
       d.node = ax.node;
+      d.counts_per_rev = static_cast<std::uint32_t>(std::llround(std::abs(ax.counts_per_rad) * 2.0 * 3.14159265358979323846));
       d.initial_counts =
           static_cast<std::int32_t>(std::lround(s0.q[static_cast<Eigen::Index>(a)] * ax.counts_per_rad)) +
           ax.zero_counts;

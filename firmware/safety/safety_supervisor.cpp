@@ -1,5 +1,7 @@
 #include "firmware/safety/safety_supervisor.hpp"
 
+#include "firmware/fieldbus/canopen_fault.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -214,7 +216,14 @@ std::size_t format_fault(const FaultCause& c, char* buf, std::size_t n) noexcept
     append(buf, n, &used, part);
   }
   const char* unit = unit_of(c);
-  if (is_count_kind(c.kind)) {
+  const CanopenFault bus = unpack_detail(c.limit, c.measured);
+  if (bus.kind != CanopenFaultKind::kNone) {
+    // A CANopen master's fault (cell_controller.cpp cause_of): node, object, code and meaning.
+    char detail[160];
+    format_canopen_fault(bus, detail, sizeof detail);
+    append(buf, n, &used, ": ");
+    append(buf, n, &used, detail);
+  } else if (is_count_kind(c.kind)) {
     const char* op = c.kind == FaultKind::kCycleOverrun ? ">=" : ">";
     std::snprintf(part, sizeof part, ": %.0f %s %s %.0f %s", c.measured, unit, op, c.limit, unit);
     append(buf, n, &used, part);

@@ -1,7 +1,10 @@
-// CANopen master against simulated CiA 402 drives on an in-process bus: bring-up of 6
-// drives to Operation enabled in CSP without a jump, position following, every injected
-// fault detected and named, commands (quick stop, disable, fault reset), and zero
-// allocations in the cycle.
+// CANopen master against simulated CiA 402 drives on an in-process bus, every drive starting
+// in its factory state (board/sim/sim_cia402_drive.hpp): bring-up of 6 drives (reset
+// communication, boot-up, the configuration written and read back, NMT start) to Operation
+// enabled in CSP without a jump, position following, every injected fault detected and
+// named (node, object), a restarted controller commanding nothing but the drives' own
+// positions, a power-cycled drive, the lost master heartbeat, bus-off, SYNC first in every
+// cycle, commands (quick stop, disable, fault reset), and zero allocations in the cycle.
 #include "support/alloc_counter.hpp"
 #include "board/sim/sim_cia402_drive.hpp"
 #include "firmware/fieldbus/canopen_master.hpp"
@@ -23,8 +26,17 @@ using cia402::PowerState;
 constexpr double kPeriod = 5e-3;
 constexpr double kCountsPerRad = 50000.0;
 constexpr std::size_t kAxes = 6;
+// The drives' factor group: position units per joint revolution (0x6092) = counts per rad * 2 pi.
+const auto kCountsPerRev = static_cast<std::uint32_t>(std::llround(kCountsPerRad * 2.0 * 3.14159265358979323846));
+constexpr int kBringUpCycles = 400;  // 2 s: boot-up, ~110 SDO round trips, NMT start
 
 std::int32_t initial_counts(std::size_t i) { return static_cast<std::int32_t>(12345 * (i + 1)) - 40000; }
+
+std::string fault_text(const CanopenMaster& m) {
+  char b[200];
+  format_canopen_fault(m.fault(), b, sizeof b);
+  return b;
+}
 
 class Cell {
  public:
@@ -35,19 +47,28 @@ class Cell {
       mc.axes[i].node = static_cast<std::uint8_t>(i + 1);
       mc.axes[i].counts_per_rad = kCountsPerRad;
       mc.axes[i].heartbeat_timeout = 0.2;
+      mc.axes[i].zero_calibrated = true;
       sim::SimDriveConfig d;
       d.node = static_cast<std::uint8_t>(i + 1);
       d.initial_counts = initial_counts(i);
       d.lag_time_constant = lag;
-      d.heartbeat_period = 0.05;
       d.drop_fraction = drop;
+      d.counts_per_rev = kCountsPerRev;
       d.seed = static_cast<std::uint32_t>(100 + i);
-      sim.add(d);
+      drive_configs.push_back(d);
     }
     config = mc;
   }
 
-  void configure() { ASSERT_EQ(master.configure(config, bus.master()), CanopenStatus::kOk); }
+  /// The master's object lists generated (as the controller's configuration does), the drives
+  /// added (in their factory state, with any fault kinds set meanwhile), then configure().
+  void configure() {
+    for (const sim::SimDriveConfig& d : drive_configs) ASSERT_TRUE(sim.add(d));
+    DefaultObjectsParams p;
+    p.period = kPeriod;
+    ASSERT_TRUE(default_objects(config, p));
+    ASSERT_EQ(master.configure(config, bus.master()), CanopenStatus::kOk);
+  }
 
   /// One controller cycle; the drives answer 1 ms later.
   void cycle(const std::vector<double>* q = nullptr) {
@@ -61,8 +82,8 @@ class Cell {
   /// start() until Operational, then enable() until every axis is enabled.
   void bring_up() {
     master.start(t);
-    for (int k = 0; k < 200 && master.phase() != CanopenPhase::kOperational; ++k) cycle();
-    ASSERT_EQ(master.phase(), CanopenPhase::kOperational);
+    for (int k = 0; k < kBringUpCycles && master.phase() != CanopenPhase::kOperational; ++k) cycle();
+    ASSERT_EQ(master.phase(), CanopenPhase::kOperational) << fault_text(master);
     master.enable();
     for (int k = 0; k < 50 && !master.all_enabled(); ++k) cycle();
     ASSERT_TRUE(master.all_enabled()) << to_string(master.fault().kind);
@@ -76,6 +97,7 @@ class Cell {
 
   InprocCanBus bus;
   sim::SimCia402Drives sim;
+  std::vector<sim::SimDriveConfig> drive_configs;
   CanopenMaster master;
   CanopenMasterConfig config;
   CanopenStatus last_set = CanopenStatus::kOk;
@@ -86,9 +108,17 @@ TEST(CanopenMaster, BringsSixDrivesToOperationEnabledWithoutAJump) {
   Cell cell;
   cell.configure();
   cell.master.start(cell.t);
-  for (int k = 0; k < 200 && cell.master.phase() != CanopenPhase::kOperational; ++k) cell.cycle();
-  ASSERT_EQ(cell.master.phase(), CanopenPhase::kOperational);
+  for (int k = 0; k < kBringUpCycles && cell.master.phase() != CanopenPhase::kOperational; ++k) cell.cycle();
+  ASSERT_EQ(cell.master.phase(), CanopenPhase::kOperational) << fault_text(cell.master);
   for (std::size_t i = 0; i < kAxes; ++i) {
+    const NodeReport& r = cell.master.axis(i).report;
+    EXPECT_TRUE(r.configured);
+    EXPECT_EQ(r.objects_written, cell.config.axes[i].objects.count);
+    EXPECT_GT(r.objects_verified, 20);
+    EXPECT_EQ(r.mode_display, 8);
+    EXPECT_EQ(r.feed, kCountsPerRev);
+    EXPECT_EQ(r.position_counts, initial_counts(i));
+    EXPECT_EQ(cell.master.axis(i).boots, 2u);  // at power-on and after reset communication
     EXPECT_EQ(cell.sim.drive(i).mode(), cia402::Mode::kCyclicSyncPosition);
     EXPECT_EQ(cell.sim.drive(i).nmt(), cia402::NmtState::kOperational);
     EXPECT_EQ(cell.master.axis(i).power, PowerState::kSwitchOnDisabled);
@@ -123,19 +153,22 @@ TEST(CanopenMaster, PositionsFollowTheTargets) {
   cell.configure();
   cell.bring_up();
   const std::vector<double> q0 = cell.actual();
-  std::vector<double> q(kAxes), prev = q0;
+  std::vector<double> q(kAxes), prev = q0, prev2 = q0;
   for (int k = 0; k < 400; ++k) {
     const double s = k * kPeriod;
     for (std::size_t i = 0; i < kAxes; ++i) q[i] = q0[i] + 0.2 * (1.0 + 0.1 * i) * std::sin(2.0 * M_PI * 0.5 * s);
     cell.cycle(&q);
     ASSERT_EQ(cell.last_set, CanopenStatus::kOk);
     for (std::size_t i = 0; i < kAxes; ++i) {
-      // The drive holds the target of this cycle, in counts = round(q cpr) (zero offset 0).
-      ASSERT_EQ(cell.sim.drive(i).target(), static_cast<std::int32_t>(std::lround(q[i] * kCountsPerRad)));
+      // SYNC goes first in a cycle: the drive holds the previous cycle's target, in counts =
+      // round(q cpr) (zero offset 0); this cycle's is applied at the next SYNC.
+      ASSERT_EQ(cell.sim.drive(i).target(), static_cast<std::int32_t>(std::lround(prev[i] * kCountsPerRad)));
       ASSERT_EQ(cell.sim.drive(i).actual(), cell.sim.drive(i).target());  // no lag configured
-      // What the master reads in this cycle answers the previous cycle's target.
-      ASSERT_NEAR(cell.master.axis(i).actual, prev[i], 0.5 / kCountsPerRad) << "axis " << i << " k " << k;
+      // What the master reads in this cycle was sampled at the previous SYNC: the target of
+      // two cycles ago.
+      ASSERT_NEAR(cell.master.axis(i).actual, prev2[i], 0.5 / kCountsPerRad) << "axis " << i << " k " << k;
     }
+    prev2 = prev;
     prev = q;
   }
   EXPECT_FALSE(cell.master.faulted()) << to_string(cell.master.fault().kind);
@@ -152,7 +185,8 @@ TEST(CanopenMaster, FirstOrderLagDrive) {
   const std::int32_t goal = start + 2000;
   for (int k = 1; k <= 20; ++k) {
     cell.cycle(&q);
-    const double expected_gap = 2000.0 * std::exp(-k * kPeriod / tau);  // per SYNC
+    // The target of cycle 1 is applied at the SYNC of cycle 2: k - 1 SYNCs have moved it.
+    const double expected_gap = 2000.0 * std::exp(-(k - 1) * kPeriod / tau);
     EXPECT_NEAR(goal - cell.sim.drive(0).actual(), expected_gap, 0.5 * k) << k;  // rounding per step
   }
   EXPECT_FALSE(cell.master.faulted());
@@ -234,7 +268,10 @@ TEST(CanopenMasterFaults, EmergencyNamesNodeAndCodeAndRecoversAfterReset) {
   cell.master.fault_reset();
   for (int k = 0; k < 10; ++k) cell.cycle();
   EXPECT_FALSE(cell.master.faulted()) << to_string(cell.master.fault().kind);
-  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kSwitchOnDisabled) << i;
+  // The faulted drive comes back Switch on disabled; the others keep holding in Quick stop
+  // active (disabled, the master never cuts their torque).
+  for (std::size_t i = 0; i < kAxes; ++i)
+    EXPECT_EQ(cell.sim.drive(i).state(), i == 1 ? PowerState::kSwitchOnDisabled : PowerState::kQuickStopActive) << i;
   cell.master.enable();
   for (int k = 0; k < 50 && !cell.master.all_enabled(); ++k) cell.cycle();
   ASSERT_TRUE(cell.master.all_enabled());
@@ -291,17 +328,18 @@ TEST(CanopenMasterFaults, UnexpectedBootIsNamed) {
   EXPECT_EQ(cell.master.fault().node, 6);
 }
 
-TEST(CanopenMasterFaults, MissingNodeFailsTheModeWrite) {
+TEST(CanopenMasterFaults, MissingNodeIsNamedByItsMissingBootUp) {
   Cell cell;
   cell.config.axis_count = 7;  // node 7 is not on the bus
   cell.config.axes[6] = {7, kCountsPerRad, 0, 0.0};
   cell.configure();
   cell.master.start(cell.t);
-  for (int k = 0; k < 100 && !cell.master.faulted(); ++k) cell.cycle();
+  for (int k = 0; k < kBringUpCycles && !cell.master.faulted(); ++k) cell.cycle();
   ASSERT_TRUE(cell.master.faulted());
-  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kSdoTimeout);
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kNoBootup);
   EXPECT_EQ(cell.master.fault().node, 7);
-  EXPECT_EQ(cell.master.phase(), CanopenPhase::kConfiguring);
+  EXPECT_EQ(cell.master.axis(6).stage, NodeStage::kFailed);
+  EXPECT_NE(cell.master.phase(), CanopenPhase::kOperational);
 }
 
 TEST(CanopenMasterFaults, TargetJumpIsRefused) {
@@ -345,7 +383,7 @@ TEST(CanopenMasterFaults, BusOffErrorFrameIsAFault) {
   EXPECT_EQ(cell.master.bus_errors(), 1u);
 }
 
-TEST(CanopenMaster, QuickStopHoldsAndDisableSwitchesOff) {
+TEST(CanopenMaster, QuickStopHoldsAndEnableResumesWithoutATorqueGap) {
   Cell cell;
   cell.configure();
   cell.bring_up();
@@ -360,15 +398,41 @@ TEST(CanopenMaster, QuickStopHoldsAndDisableSwitchesOff) {
     EXPECT_EQ(cell.sim.drive(i).actual(), initial_counts(i));
     EXPECT_EQ(cell.master.axis(i).target_counts, cell.master.axis(i).actual_counts);
   }
+  // Disabled while holding in Quick stop active: the drives keep holding (no torque cut).
   cell.master.disable();
   for (int k = 0; k < 3; ++k) cell.cycle();
-  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kSwitchOnDisabled);
+  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kQuickStopActive);
   EXPECT_FALSE(cell.master.faulted());
-  // Enable again from Switch on disabled; no jump even though targets were offered meanwhile.
+  // Enable again straight from Quick stop active (transition 16); no jump even though targets
+  // were offered meanwhile.
   cell.master.enable();
   for (int k = 0; k < 50 && !cell.master.all_enabled(); ++k) cell.cycle();
   ASSERT_TRUE(cell.master.all_enabled());
-  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).target_at_enable(), initial_counts(i));
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    EXPECT_EQ(cell.sim.drive(i).target_at_enable(), initial_counts(i));
+    EXPECT_EQ(cell.sim.drive(i).enable_count(), 2);
+  }
+}
+
+TEST(CanopenMaster, DisableRampsToStandstillAndSwitchesOnNotOff) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  std::vector<double> q = cell.actual();
+  for (int k = 0; k < 40; ++k) {  // 0.4 rad/s on every axis
+    for (double& v : q) v += 0.4 * kPeriod;
+    cell.cycle(&q);
+  }
+  cell.master.disable();
+  for (int k = 0; k < 100; ++k) cell.cycle();
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    // 0x605C = 1: the slow-down ramp, then Switched on (not Switch on disabled: no free fall).
+    EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kSwitchedOn) << "axis " << i;
+    // v^2 / (2 a) at the generated 0x6084 (5 rad/s^2), plus a period's travel of slack.
+    const double ramp = cell.sim.drive(i).last_ramp_distance() / kCountsPerRad;
+    EXPECT_LE(ramp, 0.4 * 0.4 / (2 * 5.0) + 0.4 * kPeriod * 2) << "axis " << i;
+  }
+  EXPECT_FALSE(cell.master.faulted()) << fault_text(cell.master);
 }
 
 TEST(CanopenMaster, StopAndResetThroughNmt) {
@@ -419,6 +483,262 @@ TEST(CanopenMaster, RejectsBadConfigurationAndTargets) {
   EXPECT_EQ(unconfigured.end_cycle(), CanopenStatus::kNotConfigured);
 }
 
+/// The master's end of the bus, recording every frame the master sends (and able to inject
+/// controller error frames, which the in-process bus does not carry).
+struct SpyBus final : CanBus {
+  explicit SpyBus(CanBus& b) : inner(&b) { sent.reserve(100000); }
+  CanStatus send(const CanFrame& f) noexcept override {
+    sent.push_back(f);
+    return inner->send(f);
+  }
+  CanStatus receive(CanFrame& out) noexcept override {
+    if (pending_error != 0) {
+      out = CanFrame{};
+      out.error = true;
+      out.id = pending_error;
+      out.dlc = 8;
+      pending_error = 0;
+      return CanStatus::kOk;
+    }
+    return inner->receive(out);
+  }
+  CanBus* inner;
+  std::vector<CanFrame> sent;
+  std::uint16_t pending_error = 0;
+};
+
+TEST(CanopenMasterBringUp, RestartedControllerCommandsNothingButTheDrivesOwnPositions) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  std::vector<double> q = cell.actual();
+  for (int k = 0; k < 20; ++k) {
+    for (double& v : q) v += 2e-3;
+    cell.cycle(&q);
+  }
+  for (std::size_t i = 0; i < kAxes; ++i) ASSERT_EQ(cell.sim.drive(i).state(), PowerState::kOperationEnabled);
+  // The controller crashes and its successor starts at once, every drive still enabled and
+  // holding the last target.
+  std::vector<std::int32_t> held(kAxes);
+  for (std::size_t i = 0; i < kAxes; ++i) held[i] = cell.sim.drive(i).actual();
+  SpyBus spy(cell.bus.master());
+  CanopenMaster next;
+  ASSERT_EQ(next.configure(cell.config, spy), CanopenStatus::kOk);
+  next.start(cell.t);
+  std::size_t rpdos = 0;
+  for (int k = 0; k < kBringUpCycles + 40; ++k) {
+    const std::size_t before = spy.sent.size();
+    next.begin_cycle(cell.t);
+    next.end_cycle();
+    for (std::size_t n = before; n < spy.sent.size(); ++n) {
+      const CanFrame& f = spy.sent[n];
+      const cia402::CobId cob = cia402::classify_cob(f.id);
+      if (cob.kind != cia402::CobKind::kRpdo1) continue;
+      ++rpdos;
+      const auto pdo = cia402::parse_rpdo1(f);
+      ASSERT_TRUE(pdo);
+      const std::size_t i = cob.node - 1u;
+      EXPECT_EQ(pdo->target, held[i]) << "node " << int{cob.node} << " at cycle " << k;
+      EXPECT_NE(pdo->controlword, cia402::kCmdDisableVoltage) << "torque cut on node " << int{cob.node};
+    }
+    cell.sim.step(cell.t + 1e-3);
+    cell.t += kPeriod;
+  }
+  EXPECT_EQ(next.phase(), CanopenPhase::kOperational) << fault_text(next);
+  EXPECT_GT(rpdos, 6u * 20u);
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    EXPECT_EQ(cell.sim.drive(i).actual(), held[i]);
+    // Disable operation with 0x605C = 1: ramped (from standstill) to Switched on, not off.
+    EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kSwitchedOn) << "axis " << i;
+  }
+}
+
+TEST(CanopenMasterBringUp, PowerCycledDriveFaultsTheCellAndFaultResetBringsItBack) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  cell.sim.drive(3).power_cycle(cell.t);
+  for (int k = 0; k < 10 && !cell.master.faulted(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kUnexpectedBoot);
+  EXPECT_EQ(cell.master.fault().node, 4);
+  // The node is configured again from its factory state by itself; the others hold.
+  for (int k = 0; k < kBringUpCycles && cell.master.axis(3).stage != NodeStage::kRunning; ++k) cell.cycle();
+  ASSERT_EQ(cell.master.axis(3).stage, NodeStage::kRunning);
+  EXPECT_EQ(cell.master.axis(3).boots, 3u);
+  EXPECT_TRUE(cell.master.faulted());  // until the operator resets
+  cell.master.fault_reset();
+  for (int k = 0; k < 20; ++k) cell.cycle();
+  EXPECT_FALSE(cell.master.faulted()) << fault_text(cell.master);
+  EXPECT_EQ(cell.master.phase(), CanopenPhase::kOperational);
+  cell.master.enable();
+  for (int k = 0; k < 50 && !cell.master.all_enabled(); ++k) cell.cycle();
+  EXPECT_TRUE(cell.master.all_enabled()) << fault_text(cell.master);
+  EXPECT_EQ(cell.sim.drive(3).target_at_enable(), initial_counts(3));
+}
+
+struct RefusedBringUp {
+  sim::SimDriveFaultKind kind;
+  CanopenFaultKind expected;
+  std::uint16_t index;
+  std::uint8_t sub;
+};
+
+class CanopenMasterRefuses : public ::testing::TestWithParam<RefusedBringUp> {};
+
+TEST_P(CanopenMasterRefuses, NamingTheNodeAndTheObject) {
+  const RefusedBringUp& c = GetParam();
+  Cell cell;
+  cell.drive_configs[2].fault = c.kind;
+  cell.config.axes[2].identity.product = cell.drive_configs[2].product;  // what the integrator bought
+  cell.configure();
+  cell.master.start(cell.t);
+  for (int k = 0; k < kBringUpCycles && !cell.master.faulted(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  const CanopenFault& f = cell.master.fault();
+  EXPECT_EQ(f.kind, c.expected) << fault_text(cell.master);
+  EXPECT_EQ(f.node, 3);
+  EXPECT_EQ(f.index, c.index);
+  EXPECT_EQ(f.sub, c.sub);
+  EXPECT_EQ(cell.master.axis(2).stage, NodeStage::kFailed);
+  for (int k = 0; k < kBringUpCycles; ++k) cell.cycle();
+  EXPECT_NE(cell.master.phase(), CanopenPhase::kOperational);
+  EXPECT_NE(cell.sim.drive(2).nmt(), cia402::NmtState::kOperational);  // never started
+  // The text names node, object and cause.
+  const std::string text = fault_text(cell.master);
+  EXPECT_NE(text.find("node 3"), std::string::npos) << text;
+  if (c.index != 0) {
+    char obj[24];
+    std::snprintf(obj, sizeof obj, "object 0x%04X:%02X", c.index, c.sub);
+    EXPECT_NE(text.find(obj), std::string::npos) << text;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Kinds, CanopenMasterRefuses,
+    ::testing::Values(
+        RefusedBringUp{sim::SimDriveFaultKind::kAbortWrites, CanopenFaultKind::kSdoAbort, cia402::kObjRpdo1Comm, 1},
+        RefusedBringUp{sim::SimDriveFaultKind::kWrongIdentity, CanopenFaultKind::kWrongIdentity, cia402::kObjIdentity, 2},
+        RefusedBringUp{sim::SimDriveFaultKind::kNoCsp, CanopenFaultKind::kNoCsp, cia402::kObjSupportedModes, 0},
+        RefusedBringUp{sim::SimDriveFaultKind::kNoBootup, CanopenFaultKind::kNoBootup, 0, 0}));
+
+TEST(CanopenMasterBringUp, WrongScaleIsRefusedAtTheFactorGroup) {
+  Cell cell;
+  cell.drive_configs[4].counts_per_rev = kCountsPerRev * 2;  // a drive with another gear
+  cell.configure();
+  cell.master.start(cell.t);
+  for (int k = 0; k < kBringUpCycles && !cell.master.faulted(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kUnits) << fault_text(cell.master);
+  EXPECT_EQ(cell.master.fault().node, 5);
+  EXPECT_EQ(cell.master.fault().index, cia402::kObjFeedConstant);
+}
+
+TEST(CanopenMasterBringUp, PositionOutsideTheLimitsAndUncalibratedZeroRefuse) {
+  Cell cell;
+  cell.config.axes[1].has_limits = true;
+  cell.config.axes[1].q_min = -0.1;
+  cell.config.axes[1].q_max = 0.1;  // initial_counts(1) = -15310 counts = -0.306 rad
+  cell.configure();
+  cell.master.start(cell.t);
+  for (int k = 0; k < kBringUpCycles && !cell.master.faulted(); ++k) cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kOutsideLimits) << fault_text(cell.master);
+  EXPECT_EQ(cell.master.fault().node, 2);
+
+  Cell other;
+  other.config.axes[5].zero_calibrated = false;
+  other.configure();
+  other.master.start(other.t);
+  for (int k = 0; k < kBringUpCycles && other.master.phase() != CanopenPhase::kOperational; ++k) other.cycle();
+  ASSERT_EQ(other.master.phase(), CanopenPhase::kOperational);
+  other.master.enable();
+  for (int k = 0; k < 20; ++k) other.cycle();
+  EXPECT_FALSE(other.master.all_enabled());
+  EXPECT_EQ(other.master.fault().kind, CanopenFaultKind::kZeroNotCalibrated);
+  EXPECT_EQ(other.master.fault().node, 6);
+  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_NE(other.sim.drive(i).state(), PowerState::kOperationEnabled);
+}
+
+TEST(CanopenMasterBringUp, LostMasterHeartbeatMakesTheDrivesQuickStopAndHold) {
+  Cell cell;
+  cell.configure();
+  cell.bring_up();
+  // The controller dies: nothing more from the master, the drives run on.
+  for (int k = 0; k < 100; ++k) {
+    cell.sim.step(cell.t + 1e-3);
+    cell.t += kPeriod;
+  }
+  for (std::size_t i = 0; i < kAxes; ++i) {
+    EXPECT_TRUE(cell.sim.drive(i).consumer_timed_out()) << "axis " << i;
+    // 0x6007 = 3 (quick stop), 0x605A = 6: ramp, then hold in Quick stop active.
+    EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kQuickStopActive) << "axis " << i;
+  }
+}
+
+TEST(CanopenMasterBus, BusOffFaultsWithinOneCycleAndRecoversAfterRestart) {
+  Cell cell;
+  for (const sim::SimDriveConfig& d : cell.drive_configs) ASSERT_TRUE(cell.sim.add(d));
+  DefaultObjectsParams p;
+  p.period = kPeriod;
+  ASSERT_TRUE(default_objects(cell.config, p));
+  SpyBus spy(cell.bus.master());
+  ASSERT_EQ(cell.master.configure(cell.config, spy), CanopenStatus::kOk);
+  cell.bring_up();
+  spy.pending_error = kCanErrBusOff;
+  cell.cycle();
+  ASSERT_TRUE(cell.master.faulted());
+  EXPECT_EQ(cell.master.fault().kind, CanopenFaultKind::kBusOff);
+  EXPECT_EQ(cell.master.bus_state(), BusState::kBusOff);
+  cell.cycle();  // the quick stop sent with the fault is applied at the next SYNC
+  for (std::size_t i = 0; i < kAxes; ++i) EXPECT_EQ(cell.sim.drive(i).state(), PowerState::kQuickStopActive);
+  spy.pending_error = kCanErrRestarted;  // restart-ms brought the controller back
+  cell.cycle();
+  EXPECT_EQ(cell.master.bus_state(), BusState::kRestarted);
+  cell.master.fault_reset();
+  for (int k = 0; k < 5; ++k) cell.cycle();
+  EXPECT_FALSE(cell.master.faulted()) << fault_text(cell.master);
+  EXPECT_EQ(cell.master.bus_state(), BusState::kErrorActive);
+  cell.master.enable();
+  for (int k = 0; k < 50 && !cell.master.all_enabled(); ++k) cell.cycle();
+  EXPECT_TRUE(cell.master.all_enabled()) << fault_text(cell.master);
+}
+
+TEST(CanopenMasterTiming, SyncIsTheFirstFrameOfEveryCycle) {
+  Cell cell;
+  for (const sim::SimDriveConfig& d : cell.drive_configs) ASSERT_TRUE(cell.sim.add(d));
+  DefaultObjectsParams p;
+  p.period = kPeriod;
+  ASSERT_TRUE(default_objects(cell.config, p));
+  SpyBus spy(cell.bus.master());
+  ASSERT_EQ(cell.master.configure(cell.config, spy), CanopenStatus::kOk);
+  cell.master.start(cell.t);
+  int cycles_with_sync = 0;
+  std::vector<double> q;
+  for (int k = 0; k < kBringUpCycles + 200; ++k) {
+    if (k == kBringUpCycles) cell.master.enable();
+    const std::size_t before = spy.sent.size();
+    const std::uint64_t syncs = cell.master.syncs_sent();
+    cell.master.begin_cycle(cell.t);
+    if (cell.master.all_enabled()) {
+      if (q.empty()) q = cell.actual();
+      for (double& v : q) v += 1e-4;
+      cell.master.set_targets(q);
+    }
+    cell.master.end_cycle();
+    if (cell.master.syncs_sent() != syncs) {
+      ++cycles_with_sync;
+      ASSERT_GT(spy.sent.size(), before);
+      EXPECT_EQ(spy.sent[before].id, cia402::kCobSync) << "cycle " << k;
+      for (std::size_t n = before + 1; n < spy.sent.size(); ++n) EXPECT_NE(spy.sent[n].id, cia402::kCobSync);
+    }
+    cell.sim.step(cell.t + 1e-3);
+    cell.t += kPeriod;
+  }
+  EXPECT_TRUE(cell.master.all_enabled()) << fault_text(cell.master);
+  EXPECT_GT(cycles_with_sync, 200);
+}
+
 TEST(CanopenMasterAlloc, CyclesAllocateNothingFromStartToFault) {
   Cell cell;
   cell.configure();
@@ -438,7 +758,7 @@ TEST(CanopenMasterAlloc, CyclesAllocateNothingFromStartToFault) {
     cell.master.start(cell.t);
     allocations += counter.count();
   }
-  for (int k = 0; k < 100 && cell.master.phase() != CanopenPhase::kOperational; ++k) counted_cycle(false);
+  for (int k = 0; k < kBringUpCycles && cell.master.phase() != CanopenPhase::kOperational; ++k) counted_cycle(false);
   cell.master.enable();
   for (int k = 0; k < 20 && !cell.master.all_enabled(); ++k) counted_cycle(false);
   ASSERT_TRUE(cell.master.all_enabled());

@@ -87,7 +87,9 @@ class RtCoreOnNullBoard : public ::testing::Test {
       for (std::size_t a = 0; a < kAxes; ++a) {
         sim::SimDriveConfig d;
         d.following_window = 1 << 30;  // the servo's lag is the controller's to judge
-      d.node = fr.nodes[a];
+        d.node = fr.nodes[a];
+        d.counts_per_rev = static_cast<std::uint32_t>(
+            std::llround(std::abs(fr.counts_per_rad[static_cast<Eigen::Index>(a)]) * 2.0 * kPi));
         d.initial_counts = static_cast<std::int32_t>(
             std::lround(s0.q[static_cast<Eigen::Index>(a)] * fr.counts_per_rad[static_cast<Eigen::Index>(a)])) +
             fr.zero_counts[a];
