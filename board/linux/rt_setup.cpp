@@ -248,21 +248,33 @@ RtStep step_affinity(const RtSetupOptions& o) {
   }
   const long online = sysconf(_SC_NPROCESSORS_ONLN);
   const long configured = sysconf(_SC_NPROCESSORS_CONF);
-  cpu_set_t allowed;
-  CPU_ZERO(&allowed);
-  if (sched_getaffinity(0, sizeof allowed, &allowed) != 0) {
+  const std::string online_list = read_first_line("/sys/devices/system/cpu/online");
+  cpu_set_t before;
+  CPU_ZERO(&before);
+  if (sched_getaffinity(0, sizeof before, &before) != 0) {
     const int e = errno;
     s.status = RtStepStatus::kFailed;
     s.message = "sched_getaffinity: " + errno_text(e);
     return s;
   }
-  const std::string counts = std::to_string(online) + " CPUs online, " +
-                             std::to_string(configured) + " configured, allowed set " +
-                             cpu_list(allowed);
-  if (o.cpu >= CPU_SETSIZE || !CPU_ISSET(o.cpu, &allowed)) {
+  const std::string cpuset = cgroup_cpuset();
+  const std::string counts = std::to_string(online) + " CPUs online" +
+                             (online_list.empty() ? std::string() : " (" + online_list + ")") + ", " +
+                             std::to_string(configured) + " configured, started on " + cpu_list(before) +
+                             ", cgroup cpuset " + (cpuset.empty() ? std::string("unknown") : cpuset);
+  const std::string c = std::to_string(o.cpu);
+  // The mask the thread started with (systemd CPUAffinity=, taskset) is no limit: the kernel
+  // lets a thread move to any online CPU of its cgroup's cpuset. Only a CPU that cannot exist
+  // is refused here; anything else is tried, and a refusal reported with the kernel's errno.
+  if (o.cpu >= CPU_SETSIZE || (configured > 0 && o.cpu >= configured)) {
     s.status = RtStepStatus::kFailed;
-    s.message = "cpu " + std::to_string(o.cpu) + " is not in this thread's allowed set (" +
-                counts + ")";
+    s.message = "cpu " + c + " does not exist (" + counts + ")";
+    return s;
+  }
+  const std::string cpu_online = read_first_line(("/sys/devices/system/cpu/cpu" + c + "/online").c_str());
+  if (cpu_online == "0") {
+    s.status = RtStepStatus::kFailed;
+    s.message = "cpu " + c + " is offline (/sys/devices/system/cpu/cpu" + c + "/online = 0; " + counts + ")";
     return s;
   }
   cpu_set_t one;
@@ -272,12 +284,22 @@ RtStep step_affinity(const RtSetupOptions& o) {
   if (sched_setaffinity(0, sizeof one, &one) != 0) {
     const int e = errno;
     s.status = RtStepStatus::kFailed;
-    s.message = "sched_setaffinity(cpu " + std::to_string(o.cpu) + "): " + errno_text(e) + " (" +
+    s.message = "sched_setaffinity(cpu " + c + "): " + errno_text(e) + " (" + counts + ")" +
+                (e == EINVAL ? "; EINVAL: the cgroup's cpuset (systemd AllowedCPUs=, a container's "
+                               "--cpuset-cpus) does not include it, or it is offline"
+                             : "");
+    return s;
+  }
+  cpu_set_t now;
+  CPU_ZERO(&now);
+  if (sched_getaffinity(0, sizeof now, &now) != 0 || CPU_COUNT(&now) != 1 || !CPU_ISSET(o.cpu, &now)) {
+    s.status = RtStepStatus::kFailed;
+    s.message = "sched_setaffinity(cpu " + c + ") succeeded but the thread's set reads " + cpu_list(now) + " (" +
                 counts + ")";
     return s;
   }
   s.status = RtStepStatus::kApplied;
-  s.message = "cpu " + std::to_string(o.cpu) + " (" + counts + ")";
+  s.message = "cpu " + c + " (" + counts + ")";
   return s;
 }
 
@@ -331,6 +353,45 @@ KernelRtInfo kernel_rt_info() {
     k.evidence += flag.empty() ? "; no /sys/kernel/realtime" : "; /sys/kernel/realtime = " + flag;
   }
   return k;
+}
+
+std::string cgroup_cpuset() {
+  std::ifstream in("/proc/self/cgroup");
+  std::string v2;
+  std::string v1;
+  for (std::string line; std::getline(in, line);) {
+    // "0::/system.slice/coweld-fw.service" (v2), "3:cpuset:/docker/..." (v1).
+    const auto a = line.find(':');
+    const auto b = a == std::string::npos ? a : line.find(':', a + 1);
+    if (b == std::string::npos) continue;
+    std::string controllers(1, ',');  // built in steps: "," + substr + "," trips GCC 12's -Wrestrict at -O3
+    controllers.append(line, a + 1, b - a - 1);
+    controllers.push_back(',');
+    if (line.compare(0, a, "0") == 0 && controllers == ",,") v2 = line.substr(b + 1);
+    if (controllers.find(",cpuset,") != std::string::npos) v1 = line.substr(b + 1);
+  }
+  const auto up = [](std::string& path) {  // "/a/b" -> "/a" -> "" (the root)
+    const auto cut = path.find_last_of('/');
+    path.resize(cut == std::string::npos ? 0 : cut);
+  };
+  if (!v1.empty()) {
+    for (std::string p = v1 == "/" ? "" : v1;; up(p)) {
+      for (const char* f : {"/cpuset.effective_cpus", "/cpuset.cpus"}) {
+        const std::string cpus = read_first_line(("/sys/fs/cgroup/cpuset" + p + f).c_str());
+        if (!cpus.empty()) return cpus;
+      }
+      if (p.empty()) break;
+    }
+  }
+  if (!v2.empty()) {
+    // cpuset.cpus.effective exists where the controller is enabled; above that, the parent's.
+    for (std::string p = v2 == "/" ? "" : v2;; up(p)) {
+      const std::string cpus = read_first_line(("/sys/fs/cgroup" + p + "/cpuset.cpus.effective").c_str());
+      if (!cpus.empty()) return cpus;
+      if (p.empty()) break;
+    }
+  }
+  return {};
 }
 
 const RtStep* RtSetupReport::step(const std::string& name) const noexcept {

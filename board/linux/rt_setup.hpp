@@ -8,7 +8,13 @@
 //   3. PM QoS: hold /dev/cpu_dma_latency open at a latency target (0 us: no deep C-states),
 //      as cyclictest does by default; the file stays open for the life of the process;
 //   4. SCHED_FIFO at a priority for the calling thread;
-//   5. CPU affinity of the calling thread to one CPU.
+//   5. CPU affinity of the calling thread to one CPU. The CPU need not be in the mask the
+//      process started with (systemd CPUAffinity=, taskset -c): that mask is set at exec and
+//      is no limit, the kernel lets a thread move to any online CPU its cgroup's cpuset allows
+//      (systemd AllowedCPUs=, a container's --cpuset-cpus). So only a CPU that does not exist
+//      or is offline is refused up front; the move is tried, and a refusal reported with the
+//      errno, the starting mask, the online CPUs and the cgroup's cpuset. This is what lets
+//      coweld-fw.service keep its non-RT threads on CPU 0 (CPUAffinity=0) with rt.cpu 1.
 // Steps 4 and 5 concern the calling thread only; threads it creates afterwards INHERIT
 // both (pthread default), so create the non-RT threads (comms, logging) before calling
 // setup_rt, or reset their policy to SCHED_OTHER when they start.
@@ -85,6 +91,11 @@ struct RtSetupReport {
   /// No step failed and the kernel is PREEMPT_RT.
   bool fully_rt() const noexcept;
 };
+
+/// The effective cpuset of this process's cgroup ("0-3"; v2 cpuset.cpus.effective, v1
+/// cpuset.effective_cpus, of the nearest cgroup that has one), "" when unknown. The CPUs a
+/// thread can be pinned to, whatever mask it started with.
+std::string cgroup_cpuset();
 
 /// Applies the measures in order (see the header comment for the error policy). Strict mode
 /// throws std::runtime_error("rt setup: <step>: <message>; ...") when any step failed.

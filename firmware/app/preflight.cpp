@@ -147,7 +147,9 @@ PreflightCheck check_can(const FwCanConfig& can, const CanProbe& p, const std::s
   const auto want = static_cast<std::uint32_t>(can.bitrate);
   const std::string w = std::to_string(want);
   const std::string& i = can.interface;
-  const std::string up_fix = "ip link set " + i + " type can bitrate " + w + " && ip link set " + i +
+  const std::string up_fix = "ip link set " + i + " type can bitrate " + w + " restart-ms " +
+                             std::to_string(kCanRestartMs) + " && ip link set " + i + " txqueuelen " +
+                             std::to_string(kCanMinTxQueueLen) + " && ip link set " + i +
                              " up (or coweld-fw --preflight --fix, or systemd-networkd with "
                              "/usr/share/coweld/systemd/80-coweld-can.network)";
   if (!p.af_can) {
@@ -166,9 +168,12 @@ PreflightCheck check_can(const FwCanConfig& can, const CanProbe& p, const std::s
                 "correct " + config_key + " in the config (ip -details link show lists the CAN ones)");
   }
   if (!p.up) return make(name, CheckStatus::kFail, i + " is down (the config wants " + w + " bit/s)", up_fix);
-  if (!p.lib) {
-    return make(name, CheckStatus::kWarn, i + " is up; bitrate and state not checked: libsocketcan.so.2 not found",
-                "apt install libsocketcan2");
+  if (!p.lib && !p.ip) {
+    return make(
+        name, CheckStatus::kWarn,
+        i + " is up; bitrate and state not checked: libsocketcan.so.2 not found and `ip -details link show " + i +
+            "` gave no CAN details",
+        "apt install libsocketcan2 (or iproute2)");
   }
   if (!p.bitrate) {
     return make(name, CheckStatus::kWarn, i + " is up with no bit timing (a virtual CAN interface?)",
@@ -194,6 +199,98 @@ PreflightCheck check_can(const FwCanConfig& can, const CanProbe& p, const std::s
                       " down && ip link set " + i + " up (restart-ms 100 recovers a bus-off by itself)");
   }
 }
+
+PreflightCheck check_can_txqueue(const FwCanConfig& can, const CanProbe& p) {
+  const std::string& i = can.interface;
+  const std::string name = "txq:" + i;
+  const std::string need = std::to_string(kCanMinTxQueueLen);
+  const std::string file = p.sysfs + "/tx_queue_len";
+  if (!p.exists) {
+    return make(
+        name, CheckStatus::kFail, "no network interface " + i + " (" + p.sysfs + "): txqueuelen not read",
+        "load the CAN controller's driver (device tree, modprobe) and check the name: ip -details link show");
+  }
+  const std::string fix = "ip link set " + i + " txqueuelen " + need +
+                          " (at once, up or down; or coweld-fw --preflight --fix); at every boot: a udev rule "
+                          "SUBSYSTEM==\"net\", ACTION==\"add\", KERNEL==\"can*\", ATTR{tx_queue_len}=\"" +
+                          need + "\"";
+  if (!p.txqueuelen) {
+    return make(name, CheckStatus::kWarn,
+                i + " txqueuelen unknown: " + file + " unreadable (need >= " + need + ")", fix);
+  }
+  const std::string have = std::to_string(*p.txqueuelen);
+  if (*p.txqueuelen < kCanMinTxQueueLen) {
+    return make(name, CheckStatus::kFail,
+                i + " txqueuelen " + have + " < " + need + " (" + file +
+                    "): the first cycle queues 13+ frames at once, the ones beyond the queue fail (ENOBUFS)",
+                fix);
+  }
+  return make(name, CheckStatus::kPass, i + " txqueuelen " + have + " (>= " + need + ", " + file + ")");
+}
+
+PreflightCheck check_can_restart(const FwCanConfig& can, const CanProbe& p) {
+  const std::string& i = can.interface;
+  const std::string name = "restart:" + i;
+  const std::string ms = std::to_string(kCanRestartMs);
+  if (!p.exists) {
+    return make(
+        name, CheckStatus::kFail, "no network interface " + i + " (" + p.sysfs + "): restart-ms not read",
+        "load the CAN controller's driver (device tree, modprobe) and check the name: ip -details link show");
+  }
+  if (!p.is_can) {
+    return make(name, CheckStatus::kFail, i + " is not a CAN interface: it has no restart-ms",
+                "name a CAN interface in the config (ip -details link show lists the CAN ones)");
+  }
+  const std::string fix = "ip link set " + i + " down && ip link set " + i + " type can restart-ms " + ms +
+                          " && ip link set " + i +
+                          " up (restart-ms can only be set while the link is down: the bus stops for a moment, "
+                          "not while a job runs; or coweld-fw --preflight --fix, which does the same); at every "
+                          "boot: RestartSec=" +
+                          ms + "ms in the [CAN] section of 80-coweld-can.network";
+  if (!p.restart_ms) {
+    const std::string why =
+        !p.lib && !p.ip
+            ? "libsocketcan.so.2 not found and `ip -details link show " + i + "` gave no CAN details"
+            : "neither libsocketcan nor `ip -details link show " + i + "` reports it (a virtual CAN interface?)";
+    return make(name, CheckStatus::kWarn, i + " restart-ms unknown (need > 0): " + why,
+                !p.lib && !p.ip ? "apt install iproute2 (or libsocketcan2)"
+                                : "use the board's CAN controller for the robots, vcan is for tests");
+  }
+  if (*p.restart_ms == 0) {
+    return make(name, CheckStatus::kFail,
+                i + " restart-ms 0 (need > 0; --fix sets " + ms +
+                    "): after a bus-off the controller stays off the bus, every drive times out, until "
+                    "someone restarts the link by hand",
+                fix);
+  }
+  return make(name, CheckStatus::kPass,
+              i + " restart-ms " + std::to_string(*p.restart_ms) + " (> 0: a bus-off recovers by itself)");
+}
+
+PreflightCheck check_affinity(int cpu, const board::AffinityProbe& a) {
+  const std::string where = "online " + (a.online.empty() ? std::string("unknown") : a.online) +
+                            ", cgroup cpuset " + (a.cpuset.empty() ? std::string("unknown") : a.cpuset);
+  if (cpu < 0 || !a.tried) {
+    return make("affinity", CheckStatus::kPass,
+                "rt.cpu -1: the RT thread is not pinned, nothing to try (" + where + ")");
+  }
+  const std::string c = std::to_string(cpu);
+  if (!a.thread_started) {
+    return make("affinity", CheckStatus::kFail, "could not start a probe thread: " + a.thread_error, "");
+  }
+  const std::string from = "a thread started on CPUs " + (a.started_on.empty() ? std::string("?") : a.started_on);
+  if (a.error == 0)
+    return make("affinity", CheckStatus::kPass, from + " pinned itself to rt.cpu " + c + " (" + where + ")");
+  return make("affinity", CheckStatus::kFail,
+              from + " could not pin itself to rt.cpu " + c + ": sched_setaffinity: " + std::strerror(a.error) +
+                  " (" + where + ")",
+              "set rt.cpu to an online CPU of the cgroup's cpuset" +
+                  (a.cpuset.empty() ? std::string() : " (" + a.cpuset + ")") +
+                  ", or widen the cpuset (systemd AllowedCPUs= of coweld-fw.service or its slice; a container's "
+                  "--cpuset-cpus)");
+}
+
+PreflightCheck check_affinity(int cpu) { return check_affinity(cpu, board::probe_affinity(cpu)); }
 
 PreflightCheck check_rt_permissions(int priority, const board::SchedFifoProbe& probe) {
   const std::string limit = "RLIMIT_RTPRIO " + limit_text(probe.rtprio);
@@ -301,6 +398,11 @@ PreflightCheck check_ft(const std::string& robot, const FwFtConfig& ft, double w
 }
 
 PreflightReport run_preflight(const FwConfig* config, const std::string& config_error, const PreflightOptions& options) {
+  return run_preflight(config, config_error, options, board::CanProbeInputs{});
+}
+
+PreflightReport run_preflight(const FwConfig* config, const std::string& config_error,
+                              const PreflightOptions& options, const board::CanProbeInputs& can_inputs) {
   PreflightReport rep;
   if (config != nullptr) {
     std::ostringstream s;
@@ -320,18 +422,38 @@ PreflightReport run_preflight(const FwConfig* config, const std::string& config_
   rep.checks.push_back(check_memlock(rt.lock_memory, config != nullptr ? config->job_capacity : (32u << 20)));
   const board::CpuIsolationInfo iso = board::cpu_isolation_info();
   rep.checks.push_back(check_isolation(rt.cpu, iso.cmdline, iso.isolated, iso.cpus_online));
+  rep.checks.push_back(check_affinity(rt.cpu));
   rep.checks.push_back(check_clock());
   if (config == nullptr) return rep;
   auto socketcan = [&](const FwCanConfig& can, const std::string& key) {
-    CanProbe p = board::probe_can(can.interface);
-    PreflightCheck c = check_can(can, p, key);
-    if (c.status == CheckStatus::kFail && options.fix && p.af_can && p.exists && p.is_can) {
-      const std::string why = board::fix_can(can.interface, static_cast<std::uint32_t>(can.bitrate));
-      p = board::probe_can(can.interface);
-      c = check_can(can, p, key);
-      c.detail += why.empty() ? " (after --fix)" : " (--fix: " + why + ")";
+    CanProbe p = board::probe_can(can.interface, can_inputs);
+    // The link row, then (on a CAN interface that is there) its queue and its bus-off recovery.
+    const auto evaluate = [&] {
+      std::vector<PreflightCheck> rows{check_can(can, p, key)};
+      if (p.exists && p.is_can) {
+        rows.push_back(check_can_txqueue(can, p));
+        rows.push_back(check_can_restart(can, p));
+      }
+      return rows;
+    };
+    std::vector<PreflightCheck> rows = evaluate();
+    const auto failed = [&rows](std::size_t k) { return k < rows.size() && rows[k].status == CheckStatus::kFail; };
+    if (options.fix && p.af_can && p.exists && p.is_can && (failed(0) || failed(1) || failed(2))) {
+      board::CanFix f;
+      if (failed(0) || failed(2)) {  // the link goes down and up: bitrate and restart-ms together
+        f.bitrate = static_cast<std::uint32_t>(can.bitrate);
+        if (!p.restart_ms || *p.restart_ms == 0) f.restart_ms = kCanRestartMs;
+      }
+      if (failed(1)) f.txqueuelen = kCanMinTxQueueLen;
+      const std::vector<bool> before{failed(0), failed(1), failed(2)};
+      const std::string why = board::fix_can(can.interface, f);
+      p = board::probe_can(can.interface, can_inputs);
+      rows = evaluate();
+      for (std::size_t k = 0; k < rows.size() && k < before.size(); ++k) {
+        if (before[k]) rows[k].detail += why.empty() ? " (after --fix)" : " (--fix: " + why + ")";
+      }
     }
-    rep.checks.push_back(std::move(c));
+    for (auto& c : rows) rep.checks.push_back(std::move(c));
   };
   for (const auto& r : config->robots) {
     if (r.can.kind == CanKind::kSocketcan) {

@@ -11,11 +11,20 @@
 //   isolation   rt.cpu exists and is isolated (/sys/devices/system/cpu/isolated, isolcpus= /
 //               nohz_full= on /proc/cmdline); WARN only: the controller runs without it, with
 //               more jitter
+//   affinity    a thread started with this process's mask can pin itself to rt.cpu, as the
+//               RT thread does (board/linux/rt_setup.hpp step 5): the start mask (systemd
+//               CPUAffinity=, taskset) is no limit, the cgroup's cpuset and offline CPUs are
 //   clock       the clocksource (WARN only)
 //   can:<if>    per socketcan bus (the robots' and the io section's I/O module's): AF_CAN in
 //               the kernel, the interface exists, is a CAN device, is up, at the configured
-//               bitrate (libsocketcan), not bus-off.
-//               --fix sets the bitrate and brings it up (libsocketcan, needs CAP_NET_ADMIN)
+//               bitrate (libsocketcan, else `ip -details link show`), not bus-off
+//   txq:<if>    its txqueuelen (/sys/class/net/<if>/tx_queue_len) >= kCanMinTxQueueLen: the
+//               first cycle queues 13+ frames at once, the kernel's default of 10 drops the
+//               rest (ENOBUFS)
+//   restart:<if> its restart-ms > 0 (libsocketcan can_get_restart_ms, else `ip -details`): the
+//               controller leaves a bus-off by itself, restart-ms 0 needs a person
+//               --fix sets what FAILs (needs CAP_NET_ADMIN): txqueuelen 64 at once; bitrate and
+//               restart-ms 100 with the link taken down and up again (the bus stops briefly)
 //   ft:<robot>  per F/T sensor: an EtherDAQ start request is sent and a record must arrive
 //               within ft_wait seconds (the sensor is stopped again afterwards)
 // Exit status (preflight_exit_code): 1 when any check FAILs, else 0.
@@ -52,7 +61,7 @@ struct PreflightCheck {
 };
 
 struct PreflightOptions {
-  bool fix = false;      // bring CAN interfaces up at the configured bitrate
+  bool fix = false;      // fix the CAN interfaces: bitrate, up, txqueuelen, restart-ms
   double ft_wait = 0.5;  // s to wait for a first F/T record
 };
 
@@ -83,6 +92,19 @@ using board::CanProbe;
 PreflightCheck check_can(const FwCanConfig& can, const CanProbe& probe,
                          const std::string& config_key = "robots[].can.interface");
 
+/// The least txqueuelen of a controller's CAN interface ("txq:<if>"; --fix sets it).
+inline constexpr std::uint32_t kCanMinTxQueueLen = 64;
+/// The restart-ms --fix and the fix texts set ("restart:<if>": any value > 0 passes).
+inline constexpr std::uint32_t kCanRestartMs = 100;
+
+/// "txq:<if>": probe.txqueuelen >= kCanMinTxQueueLen.
+PreflightCheck check_can_txqueue(const FwCanConfig& can, const CanProbe& probe);
+/// "restart:<if>": probe.restart_ms > 0.
+PreflightCheck check_can_restart(const FwCanConfig& can, const CanProbe& probe);
+
+/// cpu: rt.cpu (-1: not pinned, nothing tried).
+PreflightCheck check_affinity(int cpu, const board::AffinityProbe& probe);
+
 /// priority: rt.priority (<= 0: SCHED_FIFO not used, WARN).
 PreflightCheck check_rt_permissions(int priority, const board::SchedFifoProbe& probe);
 /// lock_memory: rt.lock_memory (false: WARN). job_capacity: bytes of one job buffer.
@@ -94,6 +116,7 @@ PreflightCheck check_clock(const board::ClockSourceInfo& info);
 PreflightCheck check_rt_permissions(int priority);                      // board::probe_sched_fifo
 PreflightCheck check_memlock(bool lock_memory, std::size_t job_capacity);  // board::probe_memlock
 PreflightCheck check_clock();                                           // board::clocksource_info
+PreflightCheck check_affinity(int cpu);                                 // board::probe_affinity
 /// Talks to the sensor through board::UdpDatagram and the firmware's F/T driver.
 PreflightCheck check_ft(const std::string& robot, const FwFtConfig& ft, double wait);
 
@@ -101,6 +124,9 @@ PreflightCheck check_ft(const std::string& robot, const FwFtConfig& ft, double w
 /// machine's checks run).
 PreflightReport run_preflight(const FwConfig* config, const std::string& config_error,
                               const PreflightOptions& options);
+/// The same with the CAN probes reading from `can_inputs` (tests: a made-up /sys tree).
+PreflightReport run_preflight(const FwConfig* config, const std::string& config_error,
+                              const PreflightOptions& options, const board::CanProbeInputs& can_inputs);
 
 /// The table: "RESULT CHECK DETAIL", one row per check, "      fix: ..." under each non-PASS,
 /// then "preflight: N failed, M warnings".

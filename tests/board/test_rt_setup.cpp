@@ -11,7 +11,10 @@
 #include <sched.h>
 #include <sys/mman.h>
 #include <sys/utsname.h>
+#include <unistd.h>
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <stdexcept>
@@ -198,6 +201,86 @@ TEST(RtSetup, AllowNonRtTurnsTheSameFailuresIntoWarnings) {
     ASSERT_GE(w.size(), 2u);
     EXPECT_TRUE(contains(w[0], "stack_prefault")) << w[0];
     EXPECT_TRUE(contains(w[1], "affinity")) << w[1];
+  });
+}
+
+// coweld-fw.service starts the process narrowed to CPU 0 (CPUAffinity=0; or taskset -c 0) and
+// the shipped config says rt.cpu 1: the RT thread, created on {0}, must still pin itself to 1
+// (the start mask is no limit, only the cgroup's cpuset is). The test narrows its own thread,
+// starts the RT thread from it as coweld-fw does, and restores its mask afterwards.
+TEST(RtSetup, PinsToACpuOutsideTheMaskItStartedWith) {
+  if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "only one CPU online";
+  cpu_set_t saved;
+  CPU_ZERO(&saved);
+  ASSERT_EQ(sched_getaffinity(0, sizeof saved, &saved), 0);
+  // Whether this machine lets a thread onto CPU 1 at all (cgroup cpuset), asked directly.
+  int cpu1 = -1;
+  on_own_thread([&cpu1] {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(1, &one);
+    cpu1 = sched_setaffinity(0, sizeof one, &one) == 0 ? 0 : errno;
+  });
+  if (cpu1 != 0) GTEST_SKIP() << "CPU 1 is not allowed here: " << std::strerror(cpu1);
+  cpu_set_t zero;
+  CPU_ZERO(&zero);
+  CPU_SET(0, &zero);
+  if (sched_setaffinity(0, sizeof zero, &zero) != 0)
+    GTEST_SKIP() << "cannot narrow to CPU 0: " << std::strerror(errno);
+  struct Restore {
+    cpu_set_t set;
+    ~Restore() { sched_setaffinity(0, sizeof set, &set); }
+  } restore{saved};
+
+  RtSetupReport rep;
+  cpu_set_t started;
+  cpu_set_t after;
+  CPU_ZERO(&started);
+  CPU_ZERO(&after);
+  on_own_thread([&] {
+    ASSERT_EQ(sched_getaffinity(0, sizeof started, &started), 0);
+    RtSetupOptions o = nothing();
+    o.cpu = 1;
+    ASSERT_NO_THROW(rep = setup_rt(o));  // strict mode: nothing may fail
+    ASSERT_EQ(sched_getaffinity(0, sizeof after, &after), 0);
+  });
+  EXPECT_EQ(CPU_COUNT(&started), 1);  // the thread really started narrowed
+  EXPECT_TRUE(CPU_ISSET(0, &started));
+  ASSERT_NE(rep.step("affinity"), nullptr);
+  EXPECT_EQ(rep.step("affinity")->status, RtStepStatus::kApplied) << rep.step("affinity")->message;
+  EXPECT_TRUE(contains(rep.step("affinity")->message, "started on 0")) << rep.step("affinity")->message;
+  EXPECT_EQ(rep.cpu, 1);
+  EXPECT_EQ(CPU_COUNT(&after), 1);
+  EXPECT_TRUE(CPU_ISSET(1, &after));
+
+  ASSERT_EQ(sched_setaffinity(0, sizeof saved, &saved), 0);
+  cpu_set_t now;
+  CPU_ZERO(&now);
+  ASSERT_EQ(sched_getaffinity(0, sizeof now, &now), 0);
+  EXPECT_TRUE(CPU_EQUAL(&now, &saved));
+}
+
+// A CPU the machine does not have is refused before anything is tried, naming what it has.
+TEST(RtSetup, RefusesACpuThatDoesNotExist) {
+  const int cpus = static_cast<int>(sysconf(_SC_NPROCESSORS_CONF));
+  ASSERT_GT(cpus, 0);
+  on_own_thread([cpus] {
+    cpu_set_t before;
+    CPU_ZERO(&before);
+    ASSERT_EQ(sched_getaffinity(0, sizeof before, &before), 0);
+    RtSetupOptions o = nothing();
+    o.cpu = cpus;
+    o.allow_non_rt = true;
+    const RtSetupReport rep = setup_rt(o);
+    const RtStep& aff = *rep.step("affinity");
+    EXPECT_EQ(aff.status, RtStepStatus::kFailed);
+    EXPECT_TRUE(contains(aff.message, "cpu " + std::to_string(cpus) + " does not exist")) << aff.message;
+    EXPECT_TRUE(contains(aff.message, std::to_string(cpus) + " configured")) << aff.message;
+    EXPECT_TRUE(contains(aff.message, "cgroup cpuset")) << aff.message;
+    cpu_set_t now;  // left as it was
+    CPU_ZERO(&now);
+    ASSERT_EQ(sched_getaffinity(0, sizeof now, &now), 0);
+    EXPECT_TRUE(CPU_EQUAL(&now, &before));
   });
 }
 

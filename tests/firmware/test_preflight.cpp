@@ -14,6 +14,7 @@
 #include <linux/can/netlink.h>
 #include <netinet/in.h>
 #include <pthread.h>
+#include <sched.h>
 #include <sys/socket.h>
 #include <sys/utsname.h>
 #include <sys/wait.h>
@@ -28,6 +29,7 @@
 #include <sstream>
 #include <string>
 #include <thread>
+#include <vector>
 
 namespace coweld::fw {
 namespace {
@@ -137,6 +139,354 @@ TEST(Preflight, CanEvaluation) {
   EXPECT_EQ(check_can(can, p).status, CheckStatus::kWarn);
 }
 
+FwCanConfig can0_config() {
+  FwCanConfig can;
+  can.kind = CanKind::kSocketcan;
+  can.interface = "can0";
+  can.bitrate = 1e6;
+  return can;
+}
+
+// A CAN interface that is there, as probe_can reports it.
+CanProbe can0_probe() {
+  CanProbe p;
+  p.af_can = p.exists = p.is_can = p.up = p.lib = true;
+  p.bitrate = 1000000;
+  p.state = CAN_STATE_ERROR_ACTIVE;
+  p.sysfs = "/sys/class/net/can0";
+  return p;
+}
+
+TEST(Preflight, CanTxQueueLen) {
+  const FwCanConfig can = can0_config();
+  CanProbe p = can0_probe();
+  p.txqueuelen = 10;  // the kernel's default for a CAN device
+  auto c = check_can_txqueue(can, p);
+  EXPECT_EQ(c.name, "txq:can0");
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_TRUE(has(c.detail, "can0 txqueuelen 10 < 64 (/sys/class/net/can0/tx_queue_len)")) << c.detail;
+  EXPECT_TRUE(has(c.detail, "ENOBUFS")) << c.detail;
+  EXPECT_TRUE(has(c.fix, "ip link set can0 txqueuelen 64")) << c.fix;
+  EXPECT_TRUE(has(c.fix, "--fix")) << c.fix;
+  EXPECT_TRUE(has(c.fix, "ATTR{tx_queue_len}=\"64\"")) << c.fix;
+
+  p.txqueuelen = 64;
+  c = check_can_txqueue(can, p);
+  EXPECT_EQ(c.status, CheckStatus::kPass) << c.detail;
+  EXPECT_TRUE(has(c.detail, "can0 txqueuelen 64")) << c.detail;
+  p.txqueuelen = 1000;
+  EXPECT_EQ(check_can_txqueue(can, p).status, CheckStatus::kPass);
+
+  p.txqueuelen.reset();
+  c = check_can_txqueue(can, p);
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_TRUE(has(c.detail, "/sys/class/net/can0/tx_queue_len unreadable")) << c.detail;
+
+  p = CanProbe{};
+  p.sysfs = "/sys/class/net/can0";  // missing interface
+  c = check_can_txqueue(can, p);
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_TRUE(has(c.detail, "no network interface can0 (/sys/class/net/can0)")) << c.detail;
+  EXPECT_TRUE(has(c.fix, "ip -details link show")) << c.fix;
+}
+
+TEST(Preflight, CanRestartMs) {
+  const FwCanConfig can = can0_config();
+  CanProbe p = can0_probe();
+  p.restart_ms = 0;
+  auto c = check_can_restart(can, p);
+  EXPECT_EQ(c.name, "restart:can0");
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_TRUE(has(c.detail, "can0 restart-ms 0 (need > 0")) << c.detail;
+  EXPECT_TRUE(has(c.detail, "bus-off")) << c.detail;
+  EXPECT_TRUE(
+      has(c.fix, "ip link set can0 down && ip link set can0 type can restart-ms 100 && ip link set can0 up"))
+      << c.fix;
+  EXPECT_TRUE(has(c.fix, "only be set while the link is down")) << c.fix;
+  EXPECT_TRUE(has(c.fix, "RestartSec=100ms")) << c.fix;
+
+  p.restart_ms = 100;
+  c = check_can_restart(can, p);
+  EXPECT_EQ(c.status, CheckStatus::kPass) << c.detail;
+  EXPECT_TRUE(has(c.detail, "can0 restart-ms 100")) << c.detail;
+
+  p.restart_ms.reset();
+  p.lib = p.ip = false;
+  c = check_can_restart(can, p);
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_TRUE(has(c.fix, "iproute2")) << c.fix;
+  p.ip = true;  // ip answered, without a restart-ms: vcan
+  EXPECT_EQ(check_can_restart(can, p).status, CheckStatus::kWarn);
+
+  p = CanProbe{};
+  p.sysfs = "/sys/class/net/can0";
+  c = check_can_restart(can, p);
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_TRUE(has(c.detail, "no network interface can0")) << c.detail;
+}
+
+TEST(Preflight, CanDownFixSetsRestartAndQueueToo) {
+  CanProbe p = can0_probe();
+  p.up = false;
+  const auto c = check_can(can0_config(), p);
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_TRUE(has(c.fix,
+                  "ip link set can0 type can bitrate 1000000 restart-ms 100 && ip link set can0 txqueuelen 64 "
+                  "&& ip link set can0 up"))
+      << c.fix;
+  // Without libsocketcan, `ip -details` gives the bitrate and state.
+  p = can0_probe();
+  p.lib = false;
+  p.ip = true;
+  EXPECT_EQ(check_can(can0_config(), p).status, CheckStatus::kPass);
+}
+
+// What `ip -details link show` prints (iproute2 6.x): an SJA1000 at 1 Mbit/s, a CAN FD
+// controller that was never configured, and a vcan.
+const char* const kIpCan0 =
+    "3: can0: <NOARP,UP,LOWER_UP,ECHO> mtu 16 qdisc pfifo_fast state UP mode DEFAULT group default qlen 10\n"
+    "    link/can  promiscuity 0  allmulti 0 minmtu 0 maxmtu 0 \n"
+    "    can state ERROR-ACTIVE (berr-counter tx 0 rx 0) restart-ms 0 \n"
+    "\t  bitrate 1000000 sample-point 0.750\n"
+    "\t  tq 125 prop-seg 2 phase-seg1 3 phase-seg2 2 sjw 1 brp 1\n"
+    "\t  sja1000: tseg1 1..16 tseg2 1..8 sjw 1..4 brp 1..64 brp_inc 1\n"
+    "\t  clock 8000000 numtxqueues 1 numrxqueues 1 gso_max_size 65536 gso_max_segs 65535 \n";
+const char* const kIpCanFdDown =
+    "4: can1: <NOARP,ECHO> mtu 72 qdisc noop state DOWN mode DEFAULT group default qlen 10\n"
+    "    link/can  promiscuity 0 minmtu 0 maxmtu 0 \n"
+    "    can <FD> state STOPPED restart-ms 100 \n"
+    "\t  m_can: tseg1 2..256 tseg2 2..128 sjw 1..128 brp 1..512 brp_inc 1\n"
+    "\t  m_can: dtseg1 1..32 dtseg2 1..16 dsjw 1..16 dbrp 1..32 dbrp_inc 1\n"
+    "\t  dbitrate 5000000 dsample-point 0.750\n"
+    "\t  clock 40000000 numtxqueues 1 numrxqueues 1 gso_max_size 65536 gso_max_segs 65535\n";
+const char* const kIpVcan =
+    "5: vcan0: <NOARP,UP,LOWER_UP> mtu 72 qdisc noqueue state UNKNOWN mode DEFAULT group default qlen 1000\n"
+    "    link/can  promiscuity 0 minmtu 0 maxmtu 0 \n"
+    "    vcan numtxqueues 1 numrxqueues 1 gso_max_size 65536 gso_max_segs 65535 \n";
+
+TEST(Preflight, ParseIpCanDetails) {
+  auto d = board::parse_ip_can_details(kIpCan0);
+  EXPECT_TRUE(d.can);
+  EXPECT_EQ(d.bitrate, std::optional<std::uint32_t>(1000000));
+  EXPECT_EQ(d.state, std::optional<int>(CAN_STATE_ERROR_ACTIVE));  // not the first line's "state UP"
+  EXPECT_EQ(d.restart_ms, std::optional<std::uint32_t>(0));
+  d = board::parse_ip_can_details(kIpCanFdDown);
+  EXPECT_TRUE(d.can);
+  EXPECT_FALSE(d.bitrate) << *d.bitrate;  // no arbitration bitrate yet; "dbitrate" is not it
+  EXPECT_EQ(d.state, std::optional<int>(CAN_STATE_STOPPED));
+  EXPECT_EQ(d.restart_ms, std::optional<std::uint32_t>(100));
+  d = board::parse_ip_can_details(kIpVcan);
+  EXPECT_FALSE(d.can);
+  EXPECT_FALSE(d.restart_ms);
+  EXPECT_FALSE(board::parse_ip_can_details("").can);
+}
+
+// probe_can on a made-up /sys/class/net and ip output (this machine has no AF_CAN, no vcan).
+TEST(Preflight, CanProbeOfAFakeSysTree) {
+  TempDir dir;
+  const fs::path net = dir.path() / "class-net";
+  const auto iface = [&](const std::string& name, const std::string& type, const std::string& flags,
+                         const std::string& qlen) {
+    fs::create_directories(net / name);
+    std::ofstream(net / name / "type") << type << "\n";
+    std::ofstream(net / name / "flags") << flags << "\n";
+    std::ofstream(net / name / "tx_queue_len") << qlen << "\n";
+  };
+  iface("can0", "280", "0x40c1", "10");  // IFF_UP | IFF_RUNNING | IFF_NOARP | IFF_ECHO
+  iface("can1", "280", "0x40080", "64");
+  iface("eth0", "1", "0x1003", "1000");
+  std::vector<std::string> asked;
+  board::CanProbeInputs in;
+  in.sys_class_net = net.string();
+  in.socketcan_lib = false;
+  in.ip_details = [&asked](const std::string& i) -> std::optional<std::string> {
+    asked.push_back(i);
+    if (i == "can0") return std::string(kIpCan0);
+    if (i == "can1") return std::string(kIpCanFdDown);
+    return std::nullopt;
+  };
+  const FwCanConfig can = can0_config();
+
+  CanProbe p = board::probe_can("can0", in);
+  EXPECT_TRUE(p.exists);
+  EXPECT_TRUE(p.is_can);
+  EXPECT_TRUE(p.up);
+  EXPECT_FALSE(p.lib);
+  EXPECT_TRUE(p.ip);
+  EXPECT_EQ(p.sysfs, (net / "can0").string());
+  EXPECT_EQ(p.txqueuelen, std::optional<std::uint32_t>(10));
+  EXPECT_EQ(p.bitrate, std::optional<std::uint32_t>(1000000));
+  EXPECT_EQ(p.state, std::optional<int>(CAN_STATE_ERROR_ACTIVE));
+  EXPECT_EQ(p.restart_ms, std::optional<std::uint32_t>(0));
+  auto c = check_can_txqueue(can, p);
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_TRUE(has(c.detail, "txqueuelen 10 < 64 (" + (net / "can0" / "tx_queue_len").string() + ")")) << c.detail;
+  EXPECT_EQ(check_can_restart(can, p).status, CheckStatus::kFail);
+  p.af_can = true;  // as on a board
+  EXPECT_EQ(check_can(can, p).status, CheckStatus::kPass) << check_can(can, p).detail;
+
+  p = board::probe_can("can1", in);
+  EXPECT_FALSE(p.up);
+  EXPECT_EQ(p.txqueuelen, std::optional<std::uint32_t>(64));
+  EXPECT_EQ(p.restart_ms, std::optional<std::uint32_t>(100));
+  EXPECT_EQ(check_can_txqueue(can, p).status, CheckStatus::kPass);
+  EXPECT_EQ(check_can_restart(can, p).status, CheckStatus::kPass);
+
+  p = board::probe_can("eth0", in);
+  EXPECT_TRUE(p.exists);
+  EXPECT_FALSE(p.is_can);
+  EXPECT_FALSE(p.ip);  // ip is asked about CAN interfaces only
+  EXPECT_EQ(check_can_restart(can, p).status, CheckStatus::kFail);
+
+  p = board::probe_can("can9", in);
+  EXPECT_FALSE(p.exists);
+  EXPECT_FALSE(p.txqueuelen);
+  EXPECT_EQ(check_can_txqueue(can, p).status, CheckStatus::kFail);
+  EXPECT_TRUE(has(check_can_txqueue(can, p).detail, "no network interface can0"))
+      << check_can_txqueue(can, p).detail;
+  EXPECT_EQ(asked, (std::vector<std::string>{"can0", "can1"}));
+
+  // No ip (and no libsocketcan): restart-ms unknown, a WARN that says so.
+  in.ip_details = [](const std::string&) -> std::optional<std::string> { return std::nullopt; };
+  p = board::probe_can("can0", in);
+  EXPECT_FALSE(p.ip);
+  EXPECT_FALSE(p.restart_ms);
+  c = check_can_restart(can, p);
+  EXPECT_EQ(c.status, CheckStatus::kWarn);
+  EXPECT_TRUE(has(c.detail, "restart-ms unknown")) << c.detail;
+}
+
+// run_preflight adds a CAN interface's queue and restart rows when it is there and a CAN one.
+TEST(Preflight, RunAddsQueueAndRestartRowsPerInterface) {
+  TempDir dir;
+  const FwConfig config = read_fw_config(board_config(dir));
+  const fs::path net = dir.path() / "class-net";
+  fs::create_directories(net / "can0");
+  std::ofstream(net / "can0" / "type") << "280\n";
+  std::ofstream(net / "can0" / "flags") << "0x40c1\n";
+  std::ofstream(net / "can0" / "tx_queue_len") << "10\n";
+  board::CanProbeInputs in;
+  in.sys_class_net = net.string();
+  in.socketcan_lib = false;
+  in.ip_details = [](const std::string& i) -> std::optional<std::string> {
+    if (i == "can0") return std::string(kIpCan0);
+    return std::nullopt;
+  };
+  const PreflightReport rep = run_preflight(&config, "", PreflightOptions{false, 0.05}, in);
+  ASSERT_NE(rep.find("txq:can0"), nullptr);
+  EXPECT_EQ(rep.find("txq:can0")->status, CheckStatus::kFail);
+  ASSERT_NE(rep.find("restart:can0"), nullptr);
+  EXPECT_EQ(rep.find("restart:can0")->status, CheckStatus::kFail);
+  ASSERT_NE(rep.find("can:can1"), nullptr);  // not there: its link row says so, nothing more
+  EXPECT_TRUE(has(rep.find("can:can1")->detail, "no SocketCAN") ||
+              has(rep.find("can:can1")->detail, "no network"));
+  EXPECT_EQ(rep.find("txq:can1"), nullptr);
+  EXPECT_EQ(rep.find("restart:can1"), nullptr);
+  std::ostringstream out;
+  print_preflight(rep, out);
+  EXPECT_TRUE(has(out.str(), "FAIL  txq:can0       can0 txqueuelen 10 < 64")) << out.str();
+  EXPECT_TRUE(has(out.str(), "FAIL  restart:can0   can0 restart-ms 0")) << out.str();
+}
+
+TEST(Preflight, AffinityEvaluation) {
+  board::AffinityProbe a;
+  a.tried = true;
+  a.started_on = "0";
+  a.online = "0-1";
+  a.cpuset = "0-1";
+  auto c = check_affinity(1, a);
+  EXPECT_EQ(c.name, "affinity");
+  EXPECT_EQ(c.status, CheckStatus::kPass);
+  EXPECT_TRUE(
+      has(c.detail, "a thread started on CPUs 0 pinned itself to rt.cpu 1 (online 0-1, cgroup cpuset 0-1)"))
+      << c.detail;
+  a.error = EINVAL;
+  a.cpuset = "0";
+  c = check_affinity(1, a);
+  EXPECT_EQ(c.status, CheckStatus::kFail);
+  EXPECT_TRUE(has(c.detail, "could not pin itself to rt.cpu 1")) << c.detail;
+  EXPECT_TRUE(has(c.detail, "cgroup cpuset 0")) << c.detail;
+  EXPECT_TRUE(has(c.fix, "AllowedCPUs=")) << c.fix;
+  EXPECT_EQ(check_affinity(-1, board::AffinityProbe{}).status, CheckStatus::kPass);
+}
+
+// The preflight counterpart of rt_setup's narrowed start: this thread narrowed to CPU 0 (as
+// under CPUAffinity=0), the probe thread it starts must still reach CPU 1.
+TEST(Preflight, AffinityFromANarrowedStart) {
+  if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "only one CPU online";
+  cpu_set_t saved;
+  CPU_ZERO(&saved);
+  ASSERT_EQ(sched_getaffinity(0, sizeof saved, &saved), 0);
+  cpu_set_t zero;
+  CPU_ZERO(&zero);
+  CPU_SET(0, &zero);
+  if (sched_setaffinity(0, sizeof zero, &zero) != 0) GTEST_SKIP() << "cannot narrow to CPU 0";
+  const PreflightCheck c = check_affinity(1);
+  ASSERT_EQ(sched_setaffinity(0, sizeof saved, &saved), 0);
+  // Whether CPU 1 is allowed at all (cgroup cpuset), asked directly.
+  int direct = -1;
+  std::thread t([&direct] {
+    cpu_set_t one;
+    CPU_ZERO(&one);
+    CPU_SET(1, &one);
+    direct = sched_setaffinity(0, sizeof one, &one);
+  });
+  t.join();
+  EXPECT_EQ(c.status, direct == 0 ? CheckStatus::kPass : CheckStatus::kFail) << c.detail;
+  EXPECT_TRUE(has(c.detail, "started on CPUs 0 ")) << c.detail;
+  cpu_set_t now;
+  CPU_ZERO(&now);
+  ASSERT_EQ(sched_getaffinity(0, sizeof now, &now), 0);
+  EXPECT_TRUE(CPU_EQUAL(&now, &saved));
+}
+
+// tools/preflight's service rows against a made-up systemctl (the unit is not installed here):
+// the unit's CPUAffinity and AllowedCPUs against the config's rt.cpu 1.
+TEST(Preflight, ToolChecksTheUnitsCpuAffinity) {
+  if (sysconf(_SC_NPROCESSORS_ONLN) < 2) GTEST_SKIP() << "rt.cpu 1 needs two CPUs";
+  TempDir dir;
+  const fs::path cfg = board_config(dir);
+  const fs::path fake = dir.write("systemctl",
+                                  "#!/bin/sh\n"
+                                  "case \"$1\" in\n"
+                                  "  cat) exit 0 ;;\n"
+                                  "  show) case \"$3\" in\n"
+                                  "    LimitRTPRIO) echo 95 ;;\n"
+                                  "    LimitMEMLOCK) echo infinity ;;\n"
+                                  "    CPUAffinity) echo \"$FAKE_AFFINITY\" ;;\n"
+                                  "    AllowedCPUs) echo \"$FAKE_ALLOWED\" ;;\n"
+                                  "  esac ;;\n"
+                                  "esac\n");
+  fs::permissions(fake, fs::perms::owner_all);
+  const auto run = [&](const std::string& affinity, const std::string& allowed) {
+    return sh("COWELD_SYSTEMCTL='" + fake.string() + "' FAKE_AFFINITY='" + affinity + "' FAKE_ALLOWED='" +
+              allowed + "' '" + (kSource / "tools" / "preflight").string() + "' --fw /bin/true --config '" +
+              cfg.string() + "'");
+  };
+  ShellRun r = run("0", "");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_TRUE(has(r.out, "PASS  service        LimitRTPRIO 95 >= rt.priority 80")) << r.out;
+  EXPECT_TRUE(has(r.out, "PASS  service        CPUAffinity 0 keeps the non-RT threads off rt.cpu 1")) << r.out;
+  r = run("", "");  // not set: every CPU
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_TRUE(has(r.out, "WARN  service        CPUAffinity not set")) << r.out;
+  EXPECT_TRUE(has(r.out, "fix: CPUAffinity=0 in coweld-fw.service")) << r.out;
+  r = run("0-1", "");
+  EXPECT_EQ(r.exit_code, 0) << r.out;
+  EXPECT_TRUE(has(r.out, "WARN  service        CPUAffinity 0-1 includes rt.cpu 1")) << r.out;
+  r = run("1", "");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_TRUE(has(r.out, "FAIL  service        CPUAffinity 1 is rt.cpu 1 only")) << r.out;
+  EXPECT_TRUE(has(r.out, "fix: CPUAffinity=0 in coweld-fw.service")) << r.out;
+  r = run("0", "0");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_TRUE(has(r.out, "FAIL  service        AllowedCPUs 0 (the unit's cgroup cpuset) excludes rt.cpu 1"))
+      << r.out;
+  r = run("7", "");
+  EXPECT_EQ(r.exit_code, 1) << r.out;
+  EXPECT_TRUE(has(r.out, "FAIL  service        CPUAffinity 7 has no online CPU")) << r.out;
+}
+
 // What this machine is, found independently of the code under test.
 bool kernel_is_rt() {
   std::ifstream f("/sys/kernel/realtime");
@@ -158,8 +508,8 @@ TEST(Preflight, ThisMachine) {
   TempDir dir;
   const FwConfig config = read_fw_config(board_config(dir));
   const PreflightReport rep = run_preflight(&config, "", PreflightOptions{false, 0.2});
-  for (const char* row : {"config", "kernel", "rtprio", "memlock", "isolation", "clock", "can:can0", "can:can1",
-                          "can:can2", "ft:robot1", "ft:robot2"}) {
+  for (const char* row : {"config", "kernel", "rtprio", "memlock", "isolation", "affinity", "clock", "can:can0",
+                          "can:can1", "can:can2", "ft:robot1", "ft:robot2"}) {
     EXPECT_NE(rep.find(row), nullptr) << row;
   }
   ASSERT_NE(rep.find("config"), nullptr);
