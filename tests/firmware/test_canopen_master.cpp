@@ -62,12 +62,12 @@ class Cell {
 
   /// The master's object lists generated (as the controller's configuration does), the drives
   /// added (in their factory state, with any fault kinds set meanwhile), then configure().
-  void configure() {
+  void configure(CanBus* master_end = nullptr) {
     for (const sim::SimDriveConfig& d : drive_configs) ASSERT_TRUE(sim.add(d));
     DefaultObjectsParams p;
     p.period = kPeriod;
     ASSERT_TRUE(default_objects(config, p));
-    ASSERT_EQ(master.configure(config, bus.master()), CanopenStatus::kOk);
+    ASSERT_EQ(master.configure(config, master_end != nullptr ? *master_end : bus.master()), CanopenStatus::kOk);
   }
 
   /// One controller cycle; the drives answer 1 ms later.
@@ -678,12 +678,8 @@ TEST(CanopenMasterBringUp, LostMasterHeartbeatMakesTheDrivesQuickStopAndHold) {
 
 TEST(CanopenMasterBus, BusOffFaultsWithinOneCycleAndRecoversAfterRestart) {
   Cell cell;
-  for (const sim::SimDriveConfig& d : cell.drive_configs) ASSERT_TRUE(cell.sim.add(d));
-  DefaultObjectsParams p;
-  p.period = kPeriod;
-  ASSERT_TRUE(default_objects(cell.config, p));
   SpyBus spy(cell.bus.master());
-  ASSERT_EQ(cell.master.configure(cell.config, spy), CanopenStatus::kOk);
+  cell.configure(&spy);
   cell.bring_up();
   spy.pending_error = kCanErrBusOff;
   cell.cycle();
@@ -706,12 +702,8 @@ TEST(CanopenMasterBus, BusOffFaultsWithinOneCycleAndRecoversAfterRestart) {
 
 TEST(CanopenMasterTiming, SyncIsTheFirstFrameOfEveryCycle) {
   Cell cell;
-  for (const sim::SimDriveConfig& d : cell.drive_configs) ASSERT_TRUE(cell.sim.add(d));
-  DefaultObjectsParams p;
-  p.period = kPeriod;
-  ASSERT_TRUE(default_objects(cell.config, p));
   SpyBus spy(cell.bus.master());
-  ASSERT_EQ(cell.master.configure(cell.config, spy), CanopenStatus::kOk);
+  cell.configure(&spy);
   cell.master.start(cell.t);
   int cycles_with_sync = 0;
   std::vector<double> q;

@@ -1,0 +1,21 @@
+set datafile separator ','
+set terminal pngcairo size 1000,600 noenhanced
+set grid
+set key outside
+set xlabel 'job time (s)'
+set output 'coweld-demo/internal_force_error.png'
+set title 'Internal force error |f(h_Ir - h_Id)| per transfer robot, as the controller measures it'
+set ylabel 'N'
+plot 'coweld-demo/telemetry.csv' every ::1 using 2:($4 > 0 ? $6 : 1/0) with lines title 'robot1', 'coweld-demo/telemetry.csv' every ::1 using 2:($4 > 0 ? $7 : 1/0) with lines title 'robot2'
+set output 'coweld-demo/external_force_error.png'
+set title 'External force error h_Er - h_Ed at the centre of mass'
+set ylabel 'N'
+plot 'coweld-demo/telemetry.csv' every ::1 using 2:($4 > 0 ? $10 : 1/0) with lines title 'x', '' every ::1 using 2:($4 > 0 ? $11 : 1/0) with lines title 'y', '' every ::1 using 2:($4 > 0 ? $12 : 1/0) with lines title 'z'
+set output 'coweld-demo/object_correction.png'
+set title 'Outer impedance loop: object correction from the plan'
+set ylabel 'mm'
+plot 'coweld-demo/telemetry.csv' every ::1 using 2:(1000*$13) with lines title 'x', '' every ::1 using 2:(1000*$14) with lines title 'y', '' every ::1 using 2:(1000*$15) with lines title 'z'
+set output 'coweld-demo/joint_tracking.png'
+set title 'Joint tracking: max |q_cmd - q| per robot'
+set ylabel 'rad'
+plot 'coweld-demo/telemetry.csv' every ::1 using 2:17 with lines title 'robot 1', 'coweld-demo/telemetry.csv' every ::1 using 2:18 with lines title 'robot 2', 'coweld-demo/telemetry.csv' every ::1 using 2:19 with lines title 'robot 3'
