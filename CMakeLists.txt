@@ -19,6 +19,10 @@ set(COWELD_SANITIZE "" CACHE STRING "Sanitizer build: '' | address (ASan+UBSan) 
 set_property(CACHE COWELD_SANITIZE PROPERTY STRINGS "" address thread)
 option(COWELD_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(COWELD_BUILD_BENCH "Build the Google Benchmark targets" ON)
+# The controller alone: common, board, firmware and the coweld-fw package; no host/, no tests,
+# no benchmarks, no coweld-host. For a cross build (tools/run package-arm64), where only the
+# firmware's libraries are in the sysroot.
+option(COWELD_FIRMWARE_ONLY "Build and package coweld-fw only (no host, tests, benchmarks)" OFF)
 
 # Warnings for our own targets only (never for the Debian headers). No -Wnull-dereference:
 # GCC 12 at -O3 reports false positives inside Eigen's vectorised stores into std::vector.
@@ -44,7 +48,9 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
-find_package(nlohmann_json 3 REQUIRED)
+if(NOT COWELD_FIRMWARE_ONLY)
+  find_package(nlohmann_json 3 REQUIRED)  # host only
+endif()
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZLIB_PC REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(SODIUM_PC REQUIRED IMPORTED_TARGET libsodium)
@@ -89,15 +95,18 @@ set(COWELD_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 add_subdirectory(common)
 add_subdirectory(board)
 add_subdirectory(firmware)
-add_subdirectory(host)
+if(NOT COWELD_FIRMWARE_ONLY)
+  add_subdirectory(host)
+endif()
 
-if(COWELD_BUILD_TESTS)
+if(COWELD_BUILD_TESTS AND NOT COWELD_FIRMWARE_ONLY)
   enable_testing()
   add_subdirectory(tests)
 endif()
 
 # --- Installation and Debian packages ---------------------------------------------------------
-# `cmake --install` or `cpack -G DEB` (two packages, Debian 12):
+# `cmake --install` or `cpack -G DEB` (two packages, Debian 12; coweld-fw alone with
+# COWELD_FIRMWARE_ONLY, e.g. the arm64 one of `tools/run package-arm64`):
 #   coweld-fw   (component fw):   /usr/bin/coweld-fw, the shipped data (robots, cells, controller
 #                                 configs) in /usr/share/coweld, the systemd unit, sysusers and
 #                                 udev files, tools/preflight (and tools/latency when present).
@@ -107,7 +116,9 @@ endif()
 # Installed programs find the data through common/files/data_paths.cpp: <exe>/../share/coweld.
 include(GNUInstallDirs)
 set(COWELD_SHARE "${CMAKE_INSTALL_DATADIR}/coweld")
-install(TARGETS coweld RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}" COMPONENT host)
+if(TARGET coweld)
+  install(TARGETS coweld RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}" COMPONENT host)
+endif()
 if(TARGET coweld-fw)
   install(TARGETS coweld-fw RUNTIME DESTINATION "${CMAKE_INSTALL_BINDIR}" COMPONENT fw)
 endif()
@@ -122,7 +133,9 @@ install(PROGRAMS tools/launch DESTINATION "${COWELD_SHARE}/tools" COMPONENT fw)
 if(EXISTS "${PROJECT_SOURCE_DIR}/tools/latency")
   install(PROGRAMS tools/latency DESTINATION "${COWELD_SHARE}/tools" COMPONENT fw)
 endif()
-install(PROGRAMS tools/flash DESTINATION "${COWELD_SHARE}/tools" COMPONENT host)
+if(NOT COWELD_FIRMWARE_ONLY)
+  install(PROGRAMS tools/flash DESTINATION "${COWELD_SHARE}/tools" COMPONENT host)
+endif()
 
 set(CPACK_GENERATOR DEB)
 set(CPACK_PACKAGE_NAME coweld)
@@ -130,8 +143,21 @@ set(CPACK_PACKAGE_VENDOR "coweld")
 set(CPACK_PACKAGE_CONTACT "coweld maintainers <coweld@localhost>")
 set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
 set(CPACK_DEB_COMPONENT_INSTALL ON)
-set(CPACK_COMPONENTS_ALL fw host)
+if(COWELD_FIRMWARE_ONLY)
+  set(CPACK_COMPONENTS_ALL fw)
+else()
+  set(CPACK_COMPONENTS_ALL fw host)
+endif()
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)  # coweld-fw_0.1.0_amd64.deb
+# CPack takes the architecture from the build machine's dpkg; a cross build names its target's
+# (tools/aarch64-linux-gnu.cmake: coweld-fw_0.1.0_arm64.deb).
+if(CMAKE_CROSSCOMPILING)
+  if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(aarch64|arm64)$")
+    set(CPACK_DEBIAN_PACKAGE_ARCHITECTURE arm64)
+  else()
+    message(FATAL_ERROR "No Debian architecture known for CMAKE_SYSTEM_PROCESSOR '${CMAKE_SYSTEM_PROCESSOR}'")
+  endif()
+endif()
 set(CPACK_DEBIAN_PACKAGE_SECTION misc)
 set(CPACK_DEBIAN_PACKAGE_PRIORITY optional)
 set(CPACK_DEBIAN_PACKAGE_HOMEPAGE "https://example.invalid/coweld")
