@@ -156,7 +156,7 @@ TEST(FlashTool, DryRunPrintsEveryStep) {
                    " --key " + quoted(key) + " --build-dir " + quoted(dir.path() / "none"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   for (const std::string step :
-       {"systemctl is-active --quiet coweld-fw.service", "scp ", "op@board.invalid:/tmp/coweld-flash.",
+       {"dpkg --print-architecture); [ \"$a\" = amd64 ]", "systemctl is-active --quiet coweld-fw.service", "scp ", "op@board.invalid:/tmp/coweld-flash.",
         "sudo dpkg -i /tmp/coweld-flash.", "/coweld-fw_0.1.0_amd64.deb",
         "/etc/coweld/controller.yaml", "/etc/coweld/host.pub", "/usr/share/coweld/tools/preflight",
         "sudo systemctl enable coweld-fw.service"}) {
@@ -166,6 +166,8 @@ TEST(FlashTool, DryRunPrintsEveryStep) {
   // The order matters: install before enabling, and nothing started.
   EXPECT_LT(r.out.find("dpkg -i"), r.out.find("systemctl enable")) << r.out;
   EXPECT_LT(r.out.find("preflight"), r.out.find("systemctl enable")) << r.out;
+  // The board's architecture is checked before anything on it changes.
+  EXPECT_LT(r.out.find("dpkg --print-architecture"), r.out.find("systemctl is-active")) << r.out;
   // Without --deb it would build the packages: printed, not run.
   const ShellRun build = sh(flash + " --board b --dry-run --build-dir " + quoted(dir.path() / "pkg"));
   ASSERT_EQ(build.exit_code, 0) << build.out;

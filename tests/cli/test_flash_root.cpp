@@ -42,8 +42,8 @@ struct TempDir : coweld::test::TempDir {
 };
 
 // A coweld-fw package of `version` with the files the real one has at the same paths.
-fs::path make_deb(const fs::path& dir, const std::string& version) {
-  const fs::path pkg = dir / ("pkg-" + version);
+fs::path make_deb(const fs::path& dir, const std::string& version, const std::string& arch = "all") {
+  const fs::path pkg = dir / ("pkg-" + version + "-" + arch);
   fs::create_directories(pkg / "DEBIAN");
   fs::create_directories(pkg / "usr" / "bin");
   fs::create_directories(pkg / "usr" / "lib" / "systemd" / "system");
@@ -57,8 +57,9 @@ fs::path make_deb(const fs::path& dir, const std::string& version) {
   fs::copy_file(kSource / "data" / "controllers" / "paper-linux.yaml",
                 pkg / "usr" / "share" / "coweld" / "controllers" / "paper-linux.yaml");
   std::ofstream(pkg / "DEBIAN" / "control") << "Package: coweld-fw\nVersion: " << version
-                                            << "\nArchitecture: all\nMaintainer: t <t@localhost>\nDescription: test\n";
-  const fs::path deb = dir / ("coweld-fw_" + version + "_all.deb");
+                                            << "\nArchitecture: " << arch
+                                            << "\nMaintainer: t <t@localhost>\nDescription: test\n";
+  const fs::path deb = dir / ("coweld-fw_" + version + "_" + arch + ".deb");
   const ShellRun r = sh("dpkg-deb --root-owner-group -b " + q(pkg) + " " + q(deb));
   if (r.exit_code != 0) throw std::runtime_error("dpkg-deb: " + r.out);
   return deb;
@@ -186,6 +187,43 @@ TEST(FlashRoot, CpuZeroGetsADropInAndMistakesAreRefused) {
   EXPECT_EQ(sh(kFlash + " --target-root " + q(f.dir.path() / "nowhere") + " --deb " + q(deb)).exit_code, 2);
   EXPECT_EQ(sh(kFlash + " --target-root " + q(empty) + none).exit_code, 2);  // no bundle
   EXPECT_EQ(sh(kFlash + " --ssh nouser").exit_code, 2);
+}
+
+// An arm64 package (tools/run package-arm64) into the root of a Debian system of another
+// architecture is refused; into an arm64 one it goes, and a build tree whose coweld-fw cannot
+// run here (cross-built: a stub that fails stands for it) does not stop it: the config is then
+// left to the board's preflight.
+TEST(FlashRoot, ArchitectureOfTheRootAndACrossBuiltTree) {
+  if (!have_dpkg()) GTEST_SKIP() << "needs dpkg-deb, dpkg and sha256sum";
+  Fixture f;
+  const fs::path deb = make_deb(f.dir.path(), "0.1.0", "arm64");
+  const auto dpkg_status = [&](const std::string& libc_arch) {
+    fs::create_directories(f.root / "var/lib/dpkg");
+    std::ofstream(f.root / "var/lib/dpkg/status")
+        << "Package: tzdata\nStatus: install ok installed\nArchitecture: all\n\n"
+        << "Package: libc6\nStatus: install ok installed\nArchitecture: " << libc_arch << "\n\n";
+  };
+  const fs::path cross = f.dir.path() / "build-arm64";
+  fs::create_directories(cross / "firmware");
+  std::ofstream(cross / "firmware" / "coweld-fw") << "#!/bin/sh\nexit 126\n";
+  fs::permissions(cross / "firmware" / "coweld-fw", fs::perms::owner_all);
+  const std::string args = " --target-root " + q(f.root) + " --deb " + q(deb) + " --config " + q(f.config) +
+                           " --key " + q(f.key) + " --build-dir " + q(cross);
+
+  dpkg_status("amd64");
+  const ShellRun refused = sh(kFlash + args);
+  EXPECT_EQ(refused.exit_code, 1) << refused.out;
+  EXPECT_TRUE(has(refused.out, "for amd64")) << refused.out;
+  EXPECT_TRUE(has(refused.out, "is for arm64")) << refused.out;
+  EXPECT_FALSE(fs::exists(f.root / "usr/bin/coweld-fw")) << "a refused flash installs nothing";
+
+  dpkg_status("arm64");
+  const ShellRun in = sh(kFlash + args);
+  ASSERT_EQ(in.exit_code, 0) << in.out;
+  EXPECT_TRUE(has(in.out, "does not run on this machine")) << in.out;
+  EXPECT_FALSE(has(in.out, "--check-config")) << in.out;
+  EXPECT_EQ(slurp(f.root / "etc/coweld/controller.yaml"), slurp(f.config));
+  EXPECT_EQ(sh(kFlash + " --target-root " + q(f.root) + " --verify").exit_code, 0);
 }
 
 // The build tree's bundle: the same files `cpack` would put in the .deb, the config checked by
