@@ -20,7 +20,7 @@ set_property(CACHE COWELD_SANITIZE PROPERTY STRINGS "" address thread)
 option(COWELD_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(COWELD_BUILD_BENCH "Build the Google Benchmark targets" ON)
 # The controller alone: common, board, firmware and the coweld-fw package; no host/, no tests,
-# no benchmarks, no coweld-host. For a cross build (tools/run package-arm64), where only the
+# no benchmarks, no coweld-host (OctoMap, FCL, GoogleTest are then not needed). For a cross build (tools/run package-arm64), where only the
 # firmware's libraries are in the sysroot.
 option(COWELD_FIRMWARE_ONLY "Build and package coweld-fw only (no host, tests, benchmarks)" OFF)
 
@@ -48,9 +48,7 @@ endif()
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)
 find_package(CLI11 REQUIRED)
-if(NOT COWELD_FIRMWARE_ONLY)
-  find_package(nlohmann_json 3 REQUIRED)  # host only
-endif()
+find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZLIB_PC REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(SODIUM_PC REQUIRED IMPORTED_TARGET libsodium)
