@@ -52,6 +52,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(ZLIB_PC REQUIRED IMPORTED_TARGET zlib)
 pkg_check_modules(SODIUM_PC REQUIRED IMPORTED_TARGET libsodium)
+pkg_check_modules(INIH_PC REQUIRED IMPORTED_TARGET inih)  # EDS files (firmware/app/eds_file.hpp)
 
 # coweld_library(NAME [RT] [DIRS dir...] [FILES file...] [EXCLUDE file...] [DEPS target...]):
 # a static library of the .cpp files directly in each DIR (not below: every folder belongs
@@ -167,7 +168,7 @@ set(CPACK_DEBIAN_FW_DESCRIPTION "coweld controller firmware for a PREEMPT_RT boa
 coweld-fw runs the welding cell's real-time cyclic executive (CiA 402 over SocketCAN,
 wrist F/T sensors over UDP, signed jobs over LCM) as the systemd service coweld-fw,
 with the shipped robot, cell and controller files and tools/preflight.")
-set(CPACK_DEBIAN_FW_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18)")
+set(CPACK_DEBIAN_FW_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18), libinih1 (>= 55)")
 set(CPACK_DEBIAN_FW_PACKAGE_RECOMMENDS "iproute2, can-utils, libsocketcan2")
 set(CPACK_DEBIAN_FW_PACKAGE_CONTROL_EXTRA
   "${PROJECT_SOURCE_DIR}/data/systemd/postinst;${PROJECT_SOURCE_DIR}/data/systemd/prerm")
@@ -176,7 +177,7 @@ set(CPACK_DEBIAN_HOST_PACKAGE_NAME coweld-host)
 set(CPACK_DEBIAN_HOST_DESCRIPTION "coweld host tools: plan, check, upload and monitor welding jobs
 The coweld command line: cell planning (GA), OctoMap collision checks, the job compiler
 and signer, the uploader and monitor over LCM, the in-process simulation, tools/flash.")
-set(CPACK_DEBIAN_HOST_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18), liboctomap1.9 (>= 1.9.7), libfcl0.7 (>= 0.7.0), libccd2 (>= 2.0), coweld-fw (= ${PROJECT_VERSION})")
+set(CPACK_DEBIAN_HOST_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18), libinih1 (>= 55), liboctomap1.9 (>= 1.9.7), libfcl0.7 (>= 0.7.0), libccd2 (>= 2.0), coweld-fw (= ${PROJECT_VERSION})")
 set(CPACK_DEBIAN_HOST_PACKAGE_RECOMMENDS "openssh-client")
 # tests/cli/test_busload_cli.cpp (DebDepends) checks that these lists name the package of
 # every library the built programs NEED (dpkg -S), so a library linked later is not forgotten.

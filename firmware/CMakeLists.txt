@@ -14,6 +14,6 @@ coweld_library(coweld_fw_link DIRS firmware/link DEPS coweld_fw_rt coweld_common
 # coweld_fw_app: the composition root (picks a board and wires it to the core), the
 # controller configuration reader and preflight. Only this links the boards.
 coweld_library(coweld_fw_app DIRS firmware/app
-  DEPS coweld_fw_link coweld_board_sim coweld_board_linux coweld_common nlohmann_json::nlohmann_json)
+  DEPS coweld_fw_link coweld_board_sim coweld_board_linux coweld_common nlohmann_json::nlohmann_json PkgConfig::INIH_PC)
 add_executable(coweld-fw app/main.cpp)
 target_link_libraries(coweld-fw PRIVATE coweld_fw_app CLI11::CLI11 coweld_warnings)

@@ -1,5 +1,7 @@
 #include "firmware/app/fw_config.hpp"
 
+#include "firmware/app/eds_file.hpp"
+
 #include "common/files/cell_file.hpp"
 #include "common/files/data_paths.hpp"
 #include "common/files/robot_file.hpp"
@@ -215,9 +217,9 @@ cia402::ObjWrite read_drive_object(const YamlValue& v) {
 
 std::uint32_t read_u32(const YamlValue& v) { return static_cast<std::uint32_t>(v.integer_in(0, 0xFFFFFFFFll)); }
 
-FwDrivesConfig read_drives(const YamlValue& d, const std::array<std::uint8_t, kAxes>& nodes) {
+FwDrivesConfig read_drives(const YamlValue& d, const std::array<std::uint8_t, kAxes>& nodes, const fs::path& dir) {
   d.allow_keys({"identity", "objects", "check_units", "parking", "parking_tolerance", "master_node",
-                "master_heartbeat_period"});
+                "master_heartbeat_period", "eds"});
   FwDrivesConfig c;
   if (const auto id = d.find("identity")) {
     id->allow_keys({"device_type", "vendor", "product", "revision"});
@@ -244,11 +246,48 @@ FwDrivesConfig read_drives(const YamlValue& d, const std::array<std::uint8_t, kA
                 "'s drive: the controller's heartbeat needs an id of its own");
   }
   if (const auto v = d.find("master_heartbeat_period")) c.master_heartbeat_period = v->number_in(0.0, 10.0);
+  if (const auto v = d.find("eds")) {
+    const fs::path p = fs::path(v->text()).is_absolute() ? fs::path(v->text()) : dir / v->text();
+    if (!fs::exists(p)) v->fail("EDS file '" + p.string() + "' does not exist (a relative path is relative to this config's folder)");
+    c.eds = p;
+    EdsFile eds;
+    try {
+      eds = read_eds_file(p);
+    } catch (const std::runtime_error& e) {
+      v->fail(e.what());
+    }
+    const auto id = d.find("identity");
+    if (!(id && id->find("vendor")) && eds.vendor != 0) c.identity.vendor = eds.vendor;
+    if (!(id && id->find("product")) && eds.product != 0) c.identity.product = eds.product;
+  }
   return c;
 }
 
+// The drives' bring-up script (every object written and read) against their EDS.
+void check_drives_against_eds(const YamlValue& where, const CanopenMasterConfig& c, const fs::path& file) {
+  const EdsFile eds = read_eds_file(file);
+  std::vector<EdsUse> uses;
+  BringUpScript script;
+  for (std::size_t a = 0; a < c.axis_count; ++a) {
+    if (!make_bring_up_script(c.axes[a], script)) where.fail("axis " + std::to_string(a + 1) + ": the bring-up script does not fit");
+    for (std::size_t k = 0; k < script.count; ++k) {
+      const ScriptStep& st = script.steps[k];
+      const bool seen = std::any_of(uses.begin(), uses.end(), [&](const EdsUse& u) {
+        return u.index == st.index && u.sub == st.sub && u.write == st.write;
+      });
+      if (!seen) uses.push_back(EdsUse{st.index, st.sub, st.type, st.write});
+    }
+  }
+  const std::vector<std::string> problems = check_against_eds(eds, uses);
+  if (problems.empty()) return;
+  std::string text = std::to_string(problems.size()) + " of the " + std::to_string(uses.size()) +
+                     " objects the controller uses disagree with " + file.string() + ":";
+  for (const std::string& p : problems) text += "\n  " + p;
+  where.fail(text);
+}
+
 FwRobotConfig read_robot(const YamlValue& r, const fs::path& dir, bool sim, double period,
-                         std::uint32_t ft_timeout_cycles) {
+                         std::uint32_t ft_timeout_cycles, double following_window) {
   r.allow_keys({"name", "model", "can", "nodes", "counts_per_rad", "zero_counts",
                 "heartbeat_timeout", "zero_calibrated", "drives", "ft"});
   FwRobotConfig robot;
@@ -305,12 +344,14 @@ FwRobotConfig read_robot(const YamlValue& r, const fs::path& dir, bool sim, doub
   }
   robot.zero_calibrated = robot.can.kind == CanKind::kInproc;  // the simulated drives' zeros are exact
   if (const auto z = r.find("zero_calibrated")) robot.zero_calibrated = z->boolean();
-  if (const auto d = r.find("drives")) robot.drives = read_drives(*d, robot.nodes);
+  if (const auto d = r.find("drives")) robot.drives = read_drives(*d, robot.nodes, dir);
+  CanopenMasterConfig bus;
   try {
-    (void)canopen_config(robot, period, 0.0);
+    bus = canopen_config(robot, period, following_window);
   } catch (const std::runtime_error& e) {
     (r.find("drives") ? *r.find("drives") : r).fail(e.what());
   }
+  if (robot.drives.eds) check_drives_against_eds(r.at("drives").at("eds"), bus, *robot.drives.eds);
   if (const auto f = r.find("ft")) {
     robot.ft = read_ft(*f, sim);
     // At least one sample must arrive within the F/T timeout, or the sensor always times out.
@@ -600,7 +641,8 @@ FwConfig read(const fs::path& file, bool check_load, bool read_key_file) {
   const YamlValue robots = root.at("robots");
   const auto items = robots.items(1, kMaxRobots);
   for (const auto& r : items) {
-    FwRobotConfig robot = read_robot(r, dir, sim.has_value(), c.period, c.safety.ft_timeout_cycles);
+    FwRobotConfig robot = read_robot(r, dir, sim.has_value(), c.period, c.safety.ft_timeout_cycles,
+                                     c.safety.following_window);
     for (const auto& other : c.robots) {
       if (other.name == robot.name) r.at("name").fail("robot name '" + robot.name + "' used twice");
     }

@@ -50,6 +50,11 @@
 //         parking_tolerance: 0.05              #   this from it
 //         master_node: 127               # the controller's heartbeat id on this bus
 //         master_heartbeat_period: 0.05  # s
+//         eds: servo.eds                 # optional: the drives' EDS (CiA 306; relative to this
+//                                        #   file). Every object the controller writes must be
+//                                        #   there, writable, of the type written; every object
+//                                        #   it reads, readable. Its VendorNumber/ProductNumber
+//                                        #   are the expected identity unless `identity` says.
 //       ft: {address: 192.168.1.10, port: 49152, counts_per_force: 1000000,
 //            counts_per_torque: 1000000, rate: 1000}   # transfer robots
 //   sim:                           # the simulated board only
@@ -117,6 +122,8 @@ struct FwDrivesConfig {
   double parking_tolerance = 0.05;  // rad
   std::uint8_t master_node = 127;
   double master_heartbeat_period = 0.05;  // s
+  std::optional<std::filesystem::path> eds;  // the drives' EDS (resolved path): everything the
+                                             // controller writes and reads must be in it
 };
 
 struct FwRobotConfig {

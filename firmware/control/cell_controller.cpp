@@ -201,6 +201,9 @@ void CellController::operator()(const CycleInfo& info) noexcept {
 }
 
 void CellController::read_inputs(double now) noexcept {
+  // Every bus's SYNC before anything is read or computed: each drive's sample instant is then
+  // the wake-up's, not the wake-up plus the other buses' processing.
+  for (auto& m : masters_) m->send_sync(now);
   for (int r = 0; r < nr_; ++r) {
     CanopenMaster& m = *masters_[static_cast<std::size_t>(r)];
     m.begin_cycle(now);

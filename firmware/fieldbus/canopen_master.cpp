@@ -151,7 +151,7 @@ CanopenStatus CanopenMaster::configure(const CanopenMasterConfig& config, CanBus
   links_ = {};
   for (std::size_t i = 0; i < count_; ++i) {
     axes_[i].node = config.axes[i].node;
-    if (!build_script(i)) return CanopenStatus::kInvalidConfig;
+    if (!make_bring_up_script(config.axes[i], scripts_[i])) return CanopenStatus::kInvalidConfig;
   }
   fault_ = {};
   fault_count_ = 0;
@@ -161,14 +161,12 @@ CanopenStatus CanopenMaster::configure(const CanopenMasterConfig& config, CanBus
   return CanopenStatus::kOk;
 }
 
-bool CanopenMaster::build_script(std::size_t i) noexcept {
-  const CanopenAxisConfig& a = config_.axes[i];
-  Script& sc = scripts_[i];
-  sc = Script{};
+bool make_bring_up_script(const CanopenAxisConfig& a, BringUpScript& sc) noexcept {
+  sc = BringUpScript{};
   auto add = [&](bool write, std::uint16_t index, std::uint8_t sub, ObjType type, std::uint32_t value,
                  StepCheck check) {
     if (sc.count == sc.steps.size()) return false;
-    sc.steps[sc.count++] = Step{write, index, sub, type, value, check};
+    sc.steps[sc.count++] = ScriptStep{write, index, sub, type, value, check};
     return true;
   };
   bool ok = add(false, cia402::kObjDeviceType, 0, ObjType::kU32, a.identity.device_type, StepCheck::kProfile);
@@ -263,6 +261,8 @@ void CanopenMaster::start(double now) noexcept {
   phase_ = CanopenPhase::kConfiguring;
   request_ = DriveRequest::kDisabled;
   sync_sent_ = false;
+  pdo_due_ = false;
+  sync_this_cycle_ = false;
   next_heartbeat_ = now;
   for (std::size_t i = 0; i < count_; ++i) {
     links_[i] = Link{};
@@ -369,7 +369,7 @@ void CanopenMaster::on_boot(std::size_t i) noexcept {
   enter(i, NodeStage::kScript);  // the drive is pre-operational with its defaults: configure again
 }
 
-bool CanopenMaster::check_step(std::size_t i, const Step& st, std::uint32_t value) noexcept {
+bool CanopenMaster::check_step(std::size_t i, const ScriptStep& st, std::uint32_t value) noexcept {
   NodeReport& r = axes_[i].report;
   CanopenFault f;
   f.index = st.index;
@@ -471,7 +471,7 @@ void CanopenMaster::on_sdo(std::size_t i, const CanFrame& frame) noexcept {
     return;
   }
   if (a.stage != NodeStage::kScript || !l.awaiting) return;
-  const Step& st = scripts_[i].steps[l.step];
+  const ScriptStep& st = scripts_[i].steps[l.step];
   if (reply->kind != cia402::SdoReplyKind::kUploadSegment && (reply->index != st.index || reply->subindex != st.sub))
     return;  // a late answer to an earlier (repeated) request
   l.awaiting = false;
@@ -594,18 +594,27 @@ bool CanopenMaster::sync_wanted() const noexcept {
   return false;
 }
 
-void CanopenMaster::begin_cycle(double now) noexcept {
+void CanopenMaster::send_sync(double now) noexcept {
   if (phase_ == CanopenPhase::kUnconfigured) return;
   now_ = now;
   tx_error_ = false;
   // SYNC first: its timing is then the wake-up's alone. The TPDO1s it triggers are read in
   // the next cycle; those read now answer the previous cycle's SYNC.
-  const bool pdo_due = sync_sent_;
+  pdo_due_ = sync_sent_;
   sync_sent_ = false;
   if (sync_wanted()) {
     sync_sent_ = put(cia402::make_sync()) == CanStatus::kOk;
     if (sync_sent_) ++syncs_;
   }
+  sync_this_cycle_ = true;
+}
+
+void CanopenMaster::begin_cycle(double now) noexcept {
+  if (phase_ == CanopenPhase::kUnconfigured) return;
+  if (!sync_this_cycle_) send_sync(now);
+  sync_this_cycle_ = false;
+  now_ = now;
+  const bool pdo_due = pdo_due_;
   for (std::size_t i = 0; i < count_; ++i) axes_[i].fresh = false;
   CanFrame f;
   for (int n = 0; n < kMaxFramesPerCycle && bus_->receive(f) == CanStatus::kOk; ++n) dispatch(f);
@@ -665,7 +674,7 @@ void CanopenMaster::step_bring_up() noexcept {
         if (l.awaiting && now_ - l.sent_at >= config_.sdo_timeout) {
           l.awaiting = false;
           if (l.attempts >= config_.sdo_attempts) {
-            const Step& st = scripts_[i].steps[l.step];
+            const ScriptStep& st = scripts_[i].steps[l.step];
             f.kind = CanopenFaultKind::kSdoTimeout;
             f.index = st.index;
             f.sub = st.sub;
@@ -814,7 +823,7 @@ CanopenStatus CanopenMaster::end_cycle() noexcept {
         enter(i, NodeStage::kWaitBoot);
       }
       if (a.stage == NodeStage::kScript && l.request_due) {
-        const Step& st = scripts_[i].steps[l.step];
+        const ScriptStep& st = scripts_[i].steps[l.step];
         l.request_due = false;
         l.awaiting = true;
         ++l.attempts;

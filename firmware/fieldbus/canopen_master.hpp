@@ -185,9 +185,38 @@ struct CanopenAxisState {
   CanopenFault failure{};            // why the bring-up stopped (stage kFailed), kept per node
 };
 
+/// One SDO request of a node's bring-up and what its answer must be.
+enum class StepCheck : std::uint8_t {
+  kNone,        // a write
+  kEqual,       // read back == value
+  kProfile,     // 0x1000: low 16 bits 0x0192, and == value when value != 0
+  kIdentity,    // 0x1018:n == value when value != 0
+  kCsp,         // 0x6502 bit 7
+  kModeDisplay, // 0x6061 == 8
+  kRecord,      // store only
+  kFeedRevs,    // 0x6092:2, then the units check
+  kPosition,    // 0x6064, then the limits check
+};
+struct ScriptStep {
+  bool write = false;
+  std::uint16_t index = 0;
+  std::uint8_t sub = 0;
+  cia402::ObjType type = cia402::ObjType::kU32;
+  std::uint32_t value = 0;
+  StepCheck check = StepCheck::kNone;
+};
+inline constexpr std::size_t kMaxScriptSteps = 16 + 2 * cia402::kMaxDriveObjects;
+struct BringUpScript {
+  std::array<ScriptStep, kMaxScriptSteps> steps{};
+  std::size_t count = 0;
+};
+/// The SDO script of one axis: identity, CSP support, every object of its list written, every
+/// final value read back, the mode display, the factor group (when check_units), the
+/// position. False when it does not fit. (The configuration checks it against the drive's EDS.)
+bool make_bring_up_script(const CanopenAxisConfig& axis, BringUpScript& out) noexcept;
+
 class CanopenMaster {
  public:
-  static constexpr std::size_t kMaxScriptSteps = 16 + 2 * cia402::kMaxDriveObjects;
 
   /// Start-up (not RT). kInvalidConfig for: no axes or more than kCanopenMaxAxes, a node
   /// outside 1..127 or repeated or equal to master_node, counts_per_rad zero or not finite,
@@ -210,6 +239,9 @@ class CanopenMaster {
   void fault_reset() noexcept;
 
   // ---- cycle ----
+  /// SYNC alone, at the very start of the cycle (a controller with several buses sends every
+  /// bus's SYNC before it reads any); begin_cycle() sends it when this was not called.
+  void send_sync(double now) noexcept;
   void begin_cycle(double now) noexcept;
   CanopenStatus set_targets(std::span<const double> q) noexcept;
   CanopenStatus end_cycle() noexcept;
@@ -232,35 +264,12 @@ class CanopenMaster {
   /// Actual positions, rad (q.size() >= axis_count()).
   void actual_positions(std::span<double> q) const noexcept;
   /// The script of axis i (for commissioning reports and tests): steps and how far it got.
-  std::size_t script_size(std::size_t i) const noexcept { return scripts_[i].count; }
+  const BringUpScript& script(std::size_t i) const noexcept { return scripts_[i]; }
 
   std::int32_t to_counts(std::size_t axis, double q) const noexcept;
   double to_rad(std::size_t axis, std::int32_t counts) const noexcept;
 
  private:
-  enum class StepCheck : std::uint8_t {
-    kNone,        // a write
-    kEqual,       // read back == value
-    kProfile,     // 0x1000: low 16 bits 0x0192, and == value when value != 0
-    kIdentity,    // 0x1018:n == value when value != 0
-    kCsp,         // 0x6502 bit 7
-    kModeDisplay, // 0x6061 == 8
-    kRecord,      // store only
-    kFeedRevs,    // 0x6092:2, then the units check
-    kPosition,    // 0x6064, then the limits check
-  };
-  struct Step {
-    bool write = false;
-    std::uint16_t index = 0;
-    std::uint8_t sub = 0;
-    cia402::ObjType type = cia402::ObjType::kU32;
-    std::uint32_t value = 0;
-    StepCheck check = StepCheck::kNone;
-  };
-  struct Script {
-    std::array<Step, kMaxScriptSteps> steps{};
-    std::size_t count = 0;
-  };
   struct Link {  // per-axis bookkeeping the caller does not need
     std::size_t step = 0;        // script position
     int attempts = 0;            // requests of the current step
@@ -279,11 +288,10 @@ class CanopenMaster {
     bool diag_awaiting = false;
   };
 
-  bool build_script(std::size_t i) noexcept;
   void dispatch(const CanFrame& f) noexcept;
   void on_sdo(std::size_t i, const CanFrame& f) noexcept;
   void on_boot(std::size_t i) noexcept;
-  bool check_step(std::size_t i, const Step& st, std::uint32_t value) noexcept;
+  bool check_step(std::size_t i, const ScriptStep& st, std::uint32_t value) noexcept;
   void enter(std::size_t i, NodeStage s) noexcept;
   void raise(const CanopenFault& f) noexcept;
   void raise(CanopenFaultKind kind, std::uint8_t node, std::uint32_t code = 0, std::uint8_t reg = 0) noexcept;
@@ -301,7 +309,7 @@ class CanopenMaster {
   std::size_t count_ = 0;
   std::array<CanopenAxisState, kCanopenMaxAxes> axes_{};
   std::array<Link, kCanopenMaxAxes> links_{};
-  std::array<Script, kCanopenMaxAxes> scripts_{};
+  std::array<BringUpScript, kCanopenMaxAxes> scripts_{};
   std::array<std::int8_t, 128> node_index_{};  // node -> axis index, -1 = not ours
   CanopenPhase phase_ = CanopenPhase::kUnconfigured;
   DriveRequest request_ = DriveRequest::kDisabled;
@@ -309,6 +317,8 @@ class CanopenMaster {
   std::uint64_t fault_count_ = 0;
   double now_ = 0;
   bool sync_sent_ = false;  // this cycle's begin_cycle sent SYNC: TPDO1s are due next cycle
+  bool pdo_due_ = false;    // the previous cycle sent SYNC: its TPDO1s are read in this one
+  bool sync_this_cycle_ = false;  // send_sync() ran for the coming begin_cycle
   bool nmt_broadcast_due_ = false;
   cia402::NmtCommand nmt_broadcast_ = cia402::NmtCommand::kStop;
   double next_heartbeat_ = 0;

@@ -10,3 +10,5 @@ foreach(src IN LISTS bench_sources)
   target_link_libraries(${name} PRIVATE coweld_host benchmark::benchmark coweld_warnings)
   target_link_libraries(${name} PRIVATE PkgConfig::KDL_PC)
 endforeach()
+# The latency probe can run a CANopen master with simulated drives around its work (--canopen).
+target_link_libraries(coweld_bench_latency PRIVATE coweld_fw_rt coweld_board_sim_devices)

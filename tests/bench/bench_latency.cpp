@@ -18,16 +18,22 @@
 #include "common/files/cell_file.hpp"
 #include "common/files/data_paths.hpp"
 #include "common/control/control_pipeline.hpp"
+#include "board/sim/inproc_can_bus.hpp"
+#include "board/sim/sim_cia402_drive.hpp"
+#include "firmware/fieldbus/canopen_master.hpp"
 #include "firmware/runtime/latency_probe.hpp"
 #include "host/plan/planner.hpp"
 #include "host/sim/sim_runner.hpp"
 
 #include <CLI/CLI.hpp>
 
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <iostream>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -73,6 +79,36 @@ void print_distribution(const char* key, const fw::SampleDistribution& d) {
 
 }  // namespace
 
+/// The master's end of the bus, stamping every SYNC with the board clock as it is handed to
+/// the bus (what a SocketCAN write would see).
+struct SyncStampBus final : CanBus {
+  CanBus* inner = nullptr;
+  board::BoardClock* clock = nullptr;
+  std::vector<std::int64_t> stamps;  // reserved before the run
+  CanStatus send(const CanFrame& f) noexcept override {
+    if (f.id == cia402::kCobSync && !f.error && stamps.size() < stamps.capacity()) stamps.push_back(clock->now_ns());
+    return inner->send(f);
+  }
+  CanStatus receive(CanFrame& out) noexcept override { return inner->receive(out); }
+};
+
+/// The cycle as the controller runs it: the CANopen master of one robot (6 simulated drives
+/// in-process, brought up from their factory state during the first cycles) around the work:
+/// SYNC first, then the work, then the RPDOs.
+struct CanopenWork {
+  fw::CycleFunction inner;
+  fw::CanopenMaster* master = nullptr;
+  sim::SimCia402Drives* drives = nullptr;
+  std::vector<double>* q = nullptr;
+  void operator()(const fw::CycleInfo& info) noexcept {
+    const double now = static_cast<double>(info.wake_ns) * 1e-9;
+    master->begin_cycle(now);
+    inner(info);
+    master->end_cycle();
+    drives->step(now);
+  }
+};
+
 int main(int argc, char** argv) {
   CLI::App app{"coweld executive wake-up latency probe (key=value output)"};
   long long period_us = 1000;
@@ -91,6 +127,10 @@ int main(int argc, char** argv) {
   app.add_option("--work", work, "cycle work: pipeline (paper cell, 3 robots) | spin | none")
       ->check(CLI::IsMember({"pipeline", "spin", "none"}));
   app.add_option("--spin", spin, "iterations of --work spin");
+  bool canopen = false;
+  app.add_flag("--canopen", canopen,
+               "a CANopen master (6 simulated drives in-process) around the work: report the SYNC "
+               "inter-frame jitter (|interval - period|)");
   CLI11_PARSE(app, argc, argv);
 
   try {
@@ -144,6 +184,41 @@ int main(int argc, char** argv) {
     fw::LatencyProbeConfig pc;
     pc.period_ns = period_us * 1000;
     pc.cycles = cycles;
+    // The SYNC of a CANopen master around the work (--canopen): its inter-frame jitter.
+    sim::InprocCanBus bus;
+    sim::SimCia402Drives drives(bus.device());
+    SyncStampBus stamp;
+    stamp.inner = &bus.master();
+    stamp.clock = &clock;
+    fw::CanopenMaster master;
+    std::vector<double> q(6);
+    CanopenWork cw;
+    if (canopen) {
+      fw::CanopenMasterConfig mc;
+      mc.axis_count = 6;
+      for (std::size_t a = 0; a < 6; ++a) {
+        mc.axes[a].node = static_cast<std::uint8_t>(a + 1);
+        mc.axes[a].counts_per_rad = 166886.0;
+        mc.axes[a].zero_calibrated = true;
+        sim::SimDriveConfig d;
+        d.node = mc.axes[a].node;
+        d.counts_per_rev = static_cast<std::uint32_t>(std::llround(166886.0 * 2 * 3.14159265358979));
+        drives.add(d);
+      }
+      fw::DefaultObjectsParams op;
+      op.period = static_cast<double>(pc.period_ns) * 1e-9;
+      if (!fw::default_objects(mc, op) || master.configure(mc, stamp) != fw::CanopenStatus::kOk) {
+        std::cerr << "coweld_bench_latency: the CANopen master refused its configuration\n";
+        return 1;
+      }
+      stamp.stamps.reserve(cycles + 1);
+      master.start(static_cast<double>(clock.now_ns()) * 1e-9);
+      cw.inner = fn;
+      cw.master = &master;
+      cw.drives = &drives;
+      cw.q = &q;
+      fn = fw::CycleFunction::bind(cw);
+    }
     const fw::LatencyReport r = probe.run(clock, pc, fn);
 
     std::printf("probe.work=%s\n", work.c_str());
@@ -159,6 +234,14 @@ int main(int argc, char** argv) {
     print_distribution("compute", r.compute);
     std::printf("histogram.latency_p999_ns=%lld\n", static_cast<long long>(r.histogram_latency_p999_ns));
     std::printf("histogram.latency_max_ns=%lld\n", static_cast<long long>(r.histogram_latency_max_ns));
+    if (canopen) {
+      // |interval - period| between consecutive SYNCs: what a drive's SYNC-locked CSP sees.
+      std::vector<std::int64_t> dev;
+      for (std::size_t i = 1; i < stamp.stamps.size(); ++i)
+        dev.push_back(std::llabs(stamp.stamps[i] - stamp.stamps[i - 1] - pc.period_ns));
+      std::printf("sync.phase=%s\n", fw::to_string(master.phase()));
+      print_distribution("sync_jitter", fw::distribution_of(dev));
+    }
     return r.status == fw::ExecStatus::kInvalidConfig ? 1 : 0;
   } catch (const std::exception& e) {
     std::cerr << "coweld_bench_latency: " << e.what() << '\n';
