@@ -9,6 +9,7 @@
 
 #include "common/link/fault.hpp"
 #include "common/link/cell_state.hpp"
+#include "common/fieldbus/can_bus_state.hpp"
 
 #include <array>
 #include <cstdint>
@@ -100,6 +101,11 @@ struct ControllerStatus {
   std::uint64_t commands_refused = 0;  // ring full
   std::uint64_t ik_failures = 0;
   std::uint64_t limit_clamps = 0;
+  // CAN buses, one per robot in the configuration's order (common/fieldbus/can_bus_state.hpp)
+  std::uint8_t bus_count = 0;
+  std::array<CanBusState, 8> bus_state{};
+  std::uint64_t bus_offs = 0;    // every bus, since start
+  std::uint64_t bus_errors = 0;  // error frames, every bus
 };
 
 }  // namespace coweld

@@ -647,6 +647,14 @@ void CellController::publish(const CycleInfo& info) noexcept {
   st.commands_refused = commands_refused_.load(std::memory_order_relaxed);
   st.ik_failures = ik_failures_;
   st.limit_clamps = limit_clamps_;
+  st.bus_count = static_cast<std::uint8_t>(masters_.size() < st.bus_state.size() ? masters_.size() : st.bus_state.size());
+  st.bus_offs = 0;
+  st.bus_errors = 0;
+  for (std::size_t r = 0; r < masters_.size(); ++r) {
+    if (r < st.bus_state.size()) st.bus_state[r] = masters_[r]->bus_state();
+    st.bus_offs += masters_[r]->bus_offs();
+    st.bus_errors += masters_[r]->bus_errors();
+  }
   status_.write(st);
 }
 

@@ -64,16 +64,6 @@ const char* to_string(NodeStage s) noexcept {
   return "unknown";
 }
 
-const char* to_string(BusState s) noexcept {
-  switch (s) {
-    case BusState::kErrorActive: return "error active";
-    case BusState::kErrorWarning: return "error warning";
-    case BusState::kErrorPassive: return "error passive";
-    case BusState::kBusOff: return "bus off";
-    case BusState::kRestarted: return "restarted";
-  }
-  return "unknown";
-}
 
 bool default_objects(CanopenMasterConfig& config, const DefaultObjectsParams& p, std::size_t* bad_axis) noexcept {
   for (std::size_t i = 0; i < config.axis_count && i < kCanopenMaxAxes; ++i) {

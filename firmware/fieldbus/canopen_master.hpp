@@ -37,6 +37,7 @@
 // resets faulted drives (rising edge of controlword bit 7), after which enable() is needed.
 
 #include "board/can_bus.hpp"
+#include "common/fieldbus/can_bus_state.hpp"
 #include "common/fieldbus/cia402.hpp"
 #include "common/fieldbus/drive_setup.hpp"
 #include "firmware/fieldbus/canopen_fault.hpp"
@@ -130,10 +131,8 @@ enum class NodeStage : std::uint8_t {
 };
 const char* to_string(NodeStage s) noexcept;
 
-/// The CAN controller's state as its error frames report it (CiA 301 / ISO 11898 fault
-/// confinement).
-enum class BusState : std::uint8_t { kErrorActive, kErrorWarning, kErrorPassive, kBusOff, kRestarted };
-const char* to_string(BusState s) noexcept;
+/// The bus's CAN controller state (common/fieldbus/can_bus_state.hpp).
+using BusState = CanBusState;
 
 /// What the master asks of every drive.
 enum class DriveRequest : std::uint8_t { kDisabled, kEnabled, kQuickStop };

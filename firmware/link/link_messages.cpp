@@ -67,6 +67,10 @@ void to_lcm(const ControllerStatus& s, const LinkCounters& link, coweld_lcm::sta
   out.commands_refused = i64(s.commands_refused);
   out.ik_failures = i64(s.ik_failures);
   out.limit_clamps = i64(s.limit_clamps);
+  out.bus_count = static_cast<std::int8_t>(s.bus_count);
+  for (std::size_t i = 0; i < s.bus_state.size(); ++i) out.bus_state[i] = static_cast<std::int8_t>(s.bus_state[i]);
+  out.bus_offs = i64(s.bus_offs);
+  out.bus_errors = i64(s.bus_errors);
   out.link_unsigned = i64(link.unsigned_messages);
   out.link_forged = i64(link.forged);
   out.link_replayed = i64(link.replayed);

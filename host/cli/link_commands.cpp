@@ -1,5 +1,6 @@
 #include "host/cli/link_commands.hpp"
 
+#include "common/fieldbus/can_bus_state.hpp"
 #include "common/job/job_view.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
@@ -59,6 +60,26 @@ std::optional<coweld_lcm::status_t> wait_status(lcm::LCM& l, double seconds) {
   return w.last;
 }
 
+/// "bus 1 error active, bus 2 bus off" (bus n = the n-th robot of the controller's configuration).
+std::string can_text(const coweld_lcm::status_t& s) {
+  std::string t;
+  for (int i = 0; i < s.bus_count && i < 8; ++i) {
+    const int v = s.bus_state[i];
+    t += (t.empty() ? "" : ", ") + std::string("bus ") + std::to_string(i + 1) + " " +
+         (v >= 0 && v <= 4 ? to_string(static_cast<CanBusState>(v)) : "unknown");
+  }
+  return t;
+}
+
+nlohmann::json can_json(const coweld_lcm::status_t& s) {
+  nlohmann::json buses = nlohmann::json::array();
+  for (int i = 0; i < s.bus_count && i < 8; ++i) {
+    const int v = s.bus_state[i];
+    buses.push_back(v >= 0 && v <= 4 ? to_string(static_cast<CanBusState>(v)) : "unknown");
+  }
+  return {{"buses", buses}, {"bus_offs", s.bus_offs}, {"error_frames", s.bus_errors}};
+}
+
 nlohmann::json status_json(const coweld_lcm::status_t& s) {
   return {{"state", s.state_name},
           {"fault", s.fault_kind != 0 ? s.fault_text : ""},
@@ -76,7 +97,8 @@ nlohmann::json status_json(const coweld_lcm::status_t& s) {
           {"link_unsigned", s.link_unsigned},
           {"link_forged", s.link_forged},
           {"link_replayed", s.link_replayed},
-          {"link_truncated", s.link_truncated}};
+          {"link_truncated", s.link_truncated},
+          {"can", can_json(s)}};
 }
 
 void print_status(const coweld_lcm::status_t& s) {
@@ -85,7 +107,10 @@ void print_status(const coweld_lcm::status_t& s) {
   std::cout << ", job " << fixed(s.job_time, 2) << " / " << fixed(s.job_duration, 2) << " s, cycle " << s.cycle
             << ", latency p99 " << fixed(s.latency_p99_ns * 1e-3, 1) << " us, overruns " << s.overruns
             << ", telemetry dropped " << s.telemetry_dropped << ", link rejected "
-            << s.link_unsigned + s.link_forged + s.link_replayed + s.link_truncated << "\n";
+            << s.link_unsigned + s.link_forged + s.link_replayed + s.link_truncated;
+  if (s.bus_count > 0)
+    std::cout << "; CAN " << can_text(s) << ", bus-offs " << s.bus_offs << ", error frames " << s.bus_errors;
+  std::cout << "\n";
 }
 
 volatile std::sig_atomic_t g_interrupted = 0;

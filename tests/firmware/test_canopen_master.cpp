@@ -28,7 +28,7 @@ constexpr double kCountsPerRad = 50000.0;
 constexpr std::size_t kAxes = 6;
 // The drives' factor group: position units per joint revolution (0x6092) = counts per rad * 2 pi.
 const auto kCountsPerRev = static_cast<std::uint32_t>(std::llround(kCountsPerRad * 2.0 * 3.14159265358979323846));
-constexpr int kBringUpCycles = 400;  // 2 s: boot-up, ~110 SDO round trips, NMT start
+constexpr int kBringUpCycles = 400;  // 2 s: boot-up, ~70 SDO round trips, NMT start (with margin)
 
 std::int32_t initial_counts(std::size_t i) { return static_cast<std::int32_t>(12345 * (i + 1)) - 40000; }
 

@@ -220,11 +220,38 @@ TEST_F(Running, DriveEmergencyDuringWeldFaultsNamingRobotAndAxis) {
   char text[200];
   format_fault(f, text, sizeof text);
   EXPECT_NE(std::string(text).find("robot2"), std::string::npos) << text;
+  // The drive's own words: node, EMCY code and its class.
+  EXPECT_NE(std::string(text).find("node 3"), std::string::npos) << text;
+  EXPECT_NE(std::string(text).find("EMCY 0x8611 (following error)"), std::string::npos) << text;
   EXPECT_FALSE(board().arc());
   // The others stop along the path, then every drive is switched off.
   run(200);
   EXPECT_EQ(c().path().rate, 0.0);
   for (int r = 0; r < 3; ++r) EXPECT_NE(c().master(r).request(), DriveRequest::kEnabled) << "robot " << r + 1;
+}
+
+TEST_F(Running, DrivePowerCycledMidJobStopsTheCellAndResetBringsItUpAgain) {
+  ASSERT_TRUE(cycles_until(State::kWeld, 3000)) << describe(*rt_);
+  run(100);
+  board().drives(0).drive(1).power_cycle(static_cast<double>(board().now_ns()) * 1e-9);  // robot1 J2
+  ASSERT_TRUE(cycles_until(State::kEstop, 20)) << describe(*rt_);
+  const FaultCause f = c().machine().latched_cause();
+  EXPECT_EQ(f.robot, 0);
+  EXPECT_EQ(f.axis, 1);
+  char text[200];
+  format_fault(f, text, sizeof text);
+  EXPECT_NE(std::string(text).find("unexpected boot-up"), std::string::npos) << text;
+  const ControllerStatus st = status();
+  ASSERT_EQ(st.bus_count, 3);
+  for (int r = 0; r < 3; ++r) EXPECT_EQ(st.bus_state[static_cast<std::size_t>(r)], CanBusState::kErrorActive);
+  // The drive is configured again from its factory state while the cell is stopped.
+  run(400);
+  EXPECT_EQ(c().master(0).axis(1).stage, NodeStage::kRunning);
+  EXPECT_EQ(c().master(0).phase(), CanopenPhase::kOperational);
+  ASSERT_TRUE(c().post(Command{CommandKind::kReset, 5, 0}));
+  run(5);
+  EXPECT_EQ(c().state(), State::kJobLoaded) << describe(*rt_);
+  EXPECT_FALSE(c().master(0).faulted());
 }
 
 TEST_F(Running, SilentForceSensorIsAFaultWithinItsTimeout) {
@@ -398,6 +425,26 @@ TEST_F(ThroughIoModule, ChainOpeningMidJobStopsTheRobots) {
   run(2);
   EXPECT_FALSE(module_.node().output(3));  // arc off on the wire
   EXPECT_EQ(module_.io().trip(), Cia401Trip::kChainOpen);
+}
+
+TEST(FwBringUp, EveryDriveFromItsFactoryStateToIdleAllocatesNothing_alloc) {
+  FwRuntime rt(read_fw_config(data_dir() / "controllers" / "paper-sim.yaml"), RuntimeOptions{});
+  rt.start_inline();
+  long allocations = 0;
+  std::uint64_t cycles = 0;
+  {
+    test::AllocCounter counter;  // from the first cycle: reset communication, 18 SDO scripts
+    while (rt.controller().state() != State::kIdle && cycles < 2000) {
+      rt.run_cycles(1);
+      ++cycles;
+    }
+    allocations = counter.count();
+  }
+  ASSERT_EQ(rt.controller().state(), State::kIdle);
+  EXPECT_GT(cycles, 60u);  // 68 SDO round trips per drive (one per cycle), boot-up, NMT start
+  for (int r = 0; r < 3; ++r)
+    for (std::size_t a = 0; a < 6; ++a) EXPECT_TRUE(rt.controller().master(r).axis(a).report.configured);
+  EXPECT_EQ(allocations, 0) << "over " << cycles << " cycles";
 }
 
 TEST(FwAdmission, RefusesAJobForAnotherCell) {
