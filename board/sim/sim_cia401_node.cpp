@@ -1,5 +1,7 @@
 #include "board/sim/sim_cia401_node.hpp"
 
+#include "common/fieldbus/canopen_sdo.hpp"
+
 namespace coweld::sim {
 
 using cia402::NmtState;
@@ -12,7 +14,6 @@ constexpr std::uint16_t kObjErrorValue = 0x6207;
 constexpr std::uint16_t kObjRpdo1 = 0x1400;
 constexpr std::uint16_t kObjErrorBehaviour = 0x1029;
 constexpr std::uint16_t kEmcyPdoLength = 0x8210;
-constexpr std::uint32_t kAbortBadCommand = 0x05040001;
 constexpr double kEps = 1e-9;  // step times are sums of a period: compare with slack
 }  // namespace
 
@@ -68,23 +69,24 @@ void SimCia401Node::send_tpdo(double now) noexcept {
 }
 
 void SimCia401Node::on_sdo(const CanFrame& f) noexcept {
-  if (f.dlc != 8) return;
-  const std::uint16_t index = cia402::load_le16(&f.data[1]);
-  const std::uint8_t sub = f.data[3];
-  const std::uint8_t cmd = f.data[0];
-  const bool one = cmd == cia402::kSdoDownload1;
-  const bool two = cmd == cia402::kSdoDownload2;
+  const auto req = cia402::parse_sdo_client_request(f);
+  if (!req) return;
+  const std::uint16_t index = req->index;
+  const std::uint8_t sub = req->subindex;
+  const bool one = req->kind == cia402::SdoRequestKind::kDownloadExpedited && req->size == 1;
+  const bool two = req->kind == cia402::SdoRequestKind::kDownloadExpedited && req->size == 2;
   if (!one && !two) {
-    send(cia402::make_sdo_abort(config_.node, index, sub, kAbortBadCommand));
+    send(cia402::make_sdo_abort(config_.node, index, sub, cia402::kAbortCommand));
     return;
   }
   for (std::size_t i = 0; i < refused_count_; ++i) {
     if (refused_[i] == index) {
-      send(cia402::make_sdo_abort(config_.node, index, sub, cia402::kSdoAbortNoObject));
+      send(cia402::make_sdo_abort(config_.node, index, sub, cia402::kAbortNoObject));
       return;
     }
   }
-  const std::uint16_t v16 = cia402::load_le16(&f.data[4]);
+  const auto v16 = static_cast<std::uint16_t>(req->value);
+  const auto v8 = static_cast<std::uint8_t>(req->value);
   bool ok = false;
   if (index == kObjHeartbeat && sub == 0 && two) {
     heartbeat_ms_ = v16;
@@ -96,14 +98,14 @@ void SimCia401Node::on_sdo(const CanFrame& f) noexcept {
     rpdo_deadline_ms_ = v16;
     ok = true;
   } else if (index == kObjErrorBehaviour && sub == 1 && one) {
-    ok = f.data[4] <= 2;
+    ok = v8 <= 2;
   } else if ((index == kObjErrorMode || index == kObjErrorValue) && sub >= 1 && sub <= config_.output_bytes && one) {
-    (index == kObjErrorMode ? error_mode_ : error_value_)[sub - 1u] = f.data[4];
+    (index == kObjErrorMode ? error_mode_ : error_value_)[sub - 1u] = v8;
     ok = true;
   }
   ++sdo_writes_;
   send(ok ? cia402::make_sdo_download_ack(config_.node, index, sub)
-          : cia402::make_sdo_abort(config_.node, index, sub, cia402::kSdoAbortNoObject));
+          : cia402::make_sdo_abort(config_.node, index, sub, cia402::kAbortNoObject));
 }
 
 void SimCia401Node::on_frame(const CanFrame& f, double now) noexcept {

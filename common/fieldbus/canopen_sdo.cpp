@@ -16,6 +16,8 @@ CanFrame sdo_frame(std::uint16_t id, std::uint8_t cmd, std::uint16_t index, std:
   return f;
 }
 
+constexpr std::uint8_t kAbortCommandSpecifier = 0x80;  // either side
+
 std::uint8_t value_size(std::uint8_t size) noexcept { return size == 1 || size == 2 ? size : 4; }
 
 std::uint32_t low_bytes(const std::uint8_t* p, std::uint8_t n) noexcept {
@@ -62,7 +64,7 @@ std::optional<SdoServerReply> parse_sdo_server_reply(const CanFrame& f) noexcept
   const std::uint8_t scs = cmd >> 5;
   r.index = load_le16(&f.data[1]);
   r.subindex = f.data[3];
-  if (cmd == kSdoAbort) {
+  if (cmd == kAbortCommandSpecifier) {
     r.kind = SdoReplyKind::kAbort;
     r.abort_code = load_le32(&f.data[4]);
     return r;
@@ -105,7 +107,7 @@ std::optional<SdoClientRequest> parse_sdo_client_request(const CanFrame& f) noex
   const std::uint8_t ccs = cmd >> 5;
   r.index = load_le16(&f.data[1]);
   r.subindex = f.data[3];
-  if (cmd == kSdoAbort) {
+  if (cmd == kAbortCommandSpecifier) {
     r.kind = SdoRequestKind::kAbort;
     r.abort_code = load_le32(&f.data[4]);
     return r;
@@ -152,7 +154,17 @@ CanFrame make_sdo_upload_segment_request(std::uint8_t node, bool toggle) noexcep
 
 CanFrame make_sdo_client_abort(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
                                std::uint32_t code) noexcept {
-  CanFrame f = sdo_frame(cob_sdo_rx(node), kSdoAbort, index, subindex);
+  CanFrame f = sdo_frame(cob_sdo_rx(node), kAbortCommandSpecifier, index, subindex);
+  store_le32(&f.data[4], code);
+  return f;
+}
+
+CanFrame make_sdo_download_ack(std::uint8_t node, std::uint16_t index, std::uint8_t subindex) noexcept {
+  return sdo_frame(cob_sdo_tx(node), 0x60, index, subindex);
+}
+
+CanFrame make_sdo_abort(std::uint8_t node, std::uint16_t index, std::uint8_t subindex, std::uint32_t code) noexcept {
+  CanFrame f = sdo_frame(cob_sdo_tx(node), kAbortCommandSpecifier, index, subindex);
   store_le32(&f.data[4], code);
   return f;
 }

@@ -96,7 +96,9 @@ CanFrame make_sdo_upload_segment_request(std::uint8_t node, bool toggle) noexcep
 CanFrame make_sdo_client_abort(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
                                std::uint32_t code) noexcept;
 
-// ---- Server frames (to 0x580 + node); the download ack and abort are in cia402.hpp ---------
+// ---- Server frames (to 0x580 + node) --------------------------------------------------------
+CanFrame make_sdo_download_ack(std::uint8_t node, std::uint16_t index, std::uint8_t subindex) noexcept;
+CanFrame make_sdo_abort(std::uint8_t node, std::uint16_t index, std::uint8_t subindex, std::uint32_t code) noexcept;
 CanFrame make_sdo_upload_expedited(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
                                    std::uint32_t value, std::uint8_t size) noexcept;
 CanFrame make_sdo_upload_segmented(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,

@@ -92,13 +92,6 @@ CanFrame frame(std::uint16_t id, std::uint8_t dlc) noexcept {
   f.dlc = dlc;
   return f;
 }
-CanFrame sdo(std::uint16_t id, std::uint8_t cmd, std::uint16_t index, std::uint8_t sub) noexcept {
-  CanFrame f = frame(id, 8);
-  f.data[0] = cmd;
-  store_le16(&f.data[1], index);
-  f.data[3] = sub;
-  return f;
-}
 }  // namespace
 
 CanFrame make_nmt(NmtCommand cmd, std::uint8_t node) noexcept {
@@ -137,24 +130,6 @@ CanFrame make_emcy(std::uint8_t node, const Emcy& emcy) noexcept {
   return f;
 }
 
-CanFrame make_sdo_download_u8(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
-                              std::uint8_t value) noexcept {
-  CanFrame f = sdo(cob_sdo_rx(node), kSdoDownload1, index, subindex);
-  f.data[4] = value;
-  return f;
-}
-
-CanFrame make_sdo_download_ack(std::uint8_t node, std::uint16_t index, std::uint8_t subindex) noexcept {
-  return sdo(cob_sdo_tx(node), kSdoDownloadAck, index, subindex);
-}
-
-CanFrame make_sdo_abort(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
-                        std::uint32_t code) noexcept {
-  CanFrame f = sdo(cob_sdo_tx(node), kSdoAbort, index, subindex);
-  store_le32(&f.data[4], code);
-  return f;
-}
-
 std::optional<Rpdo1> parse_rpdo1(const CanFrame& f) noexcept {
   if (f.error || f.dlc < kPdo1Size) return std::nullopt;
   return Rpdo1{load_le16(&f.data[0]), static_cast<std::int32_t>(load_le32(&f.data[2]))};
@@ -180,21 +155,6 @@ std::optional<NmtState> parse_heartbeat(const CanFrame& f) noexcept {
 std::optional<Emcy> parse_emcy(const CanFrame& f) noexcept {
   if (f.error || f.dlc != 8) return std::nullopt;
   return Emcy{load_le16(&f.data[0]), f.data[2]};
-}
-
-std::optional<SdoReply> parse_sdo_reply(const CanFrame& f) noexcept {
-  if (f.error || f.dlc != 8) return std::nullopt;
-  SdoReply r;
-  r.index = load_le16(&f.data[1]);
-  r.subindex = f.data[3];
-  if (f.data[0] == kSdoDownloadAck) {
-    r.ok = true;
-  } else if (f.data[0] == kSdoAbort) {
-    r.abort_code = load_le32(&f.data[4]);
-  } else {
-    return std::nullopt;
-  }
-  return r;
 }
 
 }  // namespace coweld::cia402

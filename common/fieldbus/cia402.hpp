@@ -6,7 +6,7 @@
 //   RPDO1 (master -> drive, 0x200 + node): controlword u16, target position i32 (counts)
 //   TPDO1 (drive -> master, 0x180 + node): statusword u16, position actual value i32 (counts)
 // Both are synchronous: the drive applies RPDO1 and samples TPDO1 at each SYNC (0x080).
-// Mode of operation (0x6060) is written once by an expedited SDO download before NMT start.
+// SDO (both ends): common/fieldbus/canopen_sdo.hpp.
 
 #include "common/fieldbus/can_frame.hpp"
 
@@ -154,15 +154,6 @@ inline constexpr std::uint16_t kEmcyTemperature = 0x4310;
 inline constexpr std::uint16_t kEmcyHeartbeat = 0x8130;
 inline constexpr std::uint16_t kEmcyFollowingError = 0x8611;
 
-// ---- SDO (expedited transfers only) ----------------------------------------------------------
-inline constexpr std::uint8_t kSdoDownload1 = 0x2F;  // expedited download, 1 data byte
-inline constexpr std::uint8_t kSdoDownload2 = 0x2B;
-inline constexpr std::uint8_t kSdoDownload4 = 0x23;
-inline constexpr std::uint8_t kSdoDownloadAck = 0x60;
-inline constexpr std::uint8_t kSdoAbort = 0x80;
-inline constexpr std::uint32_t kSdoAbortNoObject = 0x06020000;
-inline constexpr std::uint32_t kSdoAbortValueRange = 0x06090030;
-
 // ---- Little-endian payload helpers (CANopen byte order) --------------------------------------
 constexpr std::uint16_t load_le16(const std::uint8_t* p) noexcept {
   return static_cast<std::uint16_t>(p[0] | (p[1] << 8));
@@ -194,12 +185,6 @@ struct Emcy {
   std::uint16_t code = 0;
   std::uint8_t error_register = 0;  // 0x1001
 };
-struct SdoReply {
-  bool ok = false;         // download acknowledged
-  std::uint16_t index = 0;
-  std::uint8_t subindex = 0;
-  std::uint32_t abort_code = 0;
-};
 
 CanFrame make_nmt(NmtCommand cmd, std::uint8_t node /* 0 = all */) noexcept;
 CanFrame make_sync() noexcept;
@@ -207,18 +192,11 @@ CanFrame make_rpdo1(std::uint8_t node, const Rpdo1& pdo) noexcept;
 CanFrame make_tpdo1(std::uint8_t node, const Tpdo1& pdo) noexcept;
 CanFrame make_heartbeat(std::uint8_t node, NmtState state) noexcept;
 CanFrame make_emcy(std::uint8_t node, const Emcy& emcy) noexcept;
-/// Expedited SDO download of a 1-byte value (the mode of operation).
-CanFrame make_sdo_download_u8(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
-                              std::uint8_t value) noexcept;
-CanFrame make_sdo_download_ack(std::uint8_t node, std::uint16_t index, std::uint8_t subindex) noexcept;
-CanFrame make_sdo_abort(std::uint8_t node, std::uint16_t index, std::uint8_t subindex,
-                        std::uint32_t code) noexcept;
 
 // Parsers check the length only (the caller has classified the COB-ID).
 std::optional<Rpdo1> parse_rpdo1(const CanFrame& f) noexcept;
 std::optional<Tpdo1> parse_tpdo1(const CanFrame& f) noexcept;
 std::optional<NmtState> parse_heartbeat(const CanFrame& f) noexcept;
 std::optional<Emcy> parse_emcy(const CanFrame& f) noexcept;
-std::optional<SdoReply> parse_sdo_reply(const CanFrame& f) noexcept;
 
 }  // namespace coweld::cia402

@@ -209,22 +209,16 @@ void CanopenMaster::enter(std::size_t i, NodeStage s) noexcept {
   Link& l = links_[i];
   a.stage = s;
   l.stage_since = now_;
+  if (s == NodeStage::kResetComm || s == NodeStage::kWaitBoot || s == NodeStage::kOff || s == NodeStage::kScript) {
+    // Not (or no longer) started: no process data until the node's next first TPDO1.
+    a.tpdo_seen = false;
+    a.mode_set = false;
+    a.power = PowerState::kUnknown;
+    a.missed = 0;
+  }
   switch (s) {
-    case NodeStage::kResetComm:
-      l.reset_comm_due = true;
-      [[fallthrough]];
-    case NodeStage::kWaitBoot:
-    case NodeStage::kOff:
-      a.tpdo_seen = false;
-      a.mode_set = false;
-      a.power = PowerState::kUnknown;
-      a.missed = 0;
-      break;
+    case NodeStage::kResetComm: l.reset_comm_due = true; break;
     case NodeStage::kScript:
-      a.tpdo_seen = false;
-      a.mode_set = false;
-      a.power = PowerState::kUnknown;
-      a.missed = 0;
       a.report.objects_written = 0;
       a.report.objects_verified = 0;
       a.report.configured = false;
@@ -239,9 +233,7 @@ void CanopenMaster::enter(std::size_t i, NodeStage s) noexcept {
       l.nmt_due = true;
       a.last_heartbeat = now_;  // the heartbeat configured in the script is watched from here
       break;
-    case NodeStage::kWaitPdo:
-    case NodeStage::kRunning:
-    case NodeStage::kFailed: break;
+    default: break;
   }
 }
 
@@ -310,7 +302,7 @@ void CanopenMaster::fault_reset() noexcept {
       enter(i, NodeStage::kResetComm);  // re-run the bring-up
     }
   }
-  if (phase_ == CanopenPhase::kOperational) update_phase();
+  update_phase();
 }
 
 void CanopenMaster::raise(const CanopenFault& f) noexcept {

@@ -1,5 +1,7 @@
 #include "firmware/fieldbus/cia401_io.hpp"
 
+#include "common/fieldbus/canopen_sdo.hpp"
+
 namespace coweld::fw {
 
 using cia402::NmtState;
@@ -51,19 +53,6 @@ bool place(const IoBit& b, std::uint8_t bytes, std::uint64_t& used) noexcept {
   if ((used & m) != 0) return false;
   used |= m;
   return true;
-}
-
-CanFrame sdo_download(std::uint8_t node, std::uint16_t index, std::uint8_t sub, std::uint8_t size,
-                      std::uint16_t value) noexcept {
-  CanFrame f;
-  f.id = cia402::cob_sdo_rx(node);
-  f.dlc = 8;
-  f.data[0] = size == 1 ? cia402::kSdoDownload1 : cia402::kSdoDownload2;
-  cia402::store_le16(&f.data[1], index);
-  f.data[3] = sub;
-  cia402::store_le16(&f.data[4], value);
-  if (size == 1) f.data[5] = 0;
-  return f;
 }
 
 }  // namespace
@@ -170,7 +159,7 @@ void Cia401Io::begin_bring_up() noexcept {
 
 void Cia401Io::send_sdo() noexcept {
   const SdoWrite& w = sdo_[sdo_next_];
-  send(sdo_download(config_.node, w.index, w.sub, w.size, w.value));
+  send(cia402::make_sdo_download(config_.node, w.index, w.sub, w.value, w.size));
   sdo_waiting_ = true;
   sdo_sent_at_ = cycle_;
   ++sdo_writes_;
@@ -178,12 +167,13 @@ void Cia401Io::send_sdo() noexcept {
 
 void Cia401Io::on_sdo_reply(const CanFrame& f) noexcept {
   if (phase_ != Cia401Phase::kConfiguring || !sdo_waiting_) return;
-  const auto reply = cia402::parse_sdo_reply(f);
-  if (!reply) return;
+  const auto reply = cia402::parse_sdo_server_reply(f);
+  if (!reply || (reply->kind != cia402::SdoReplyKind::kDownloadAck && reply->kind != cia402::SdoReplyKind::kAbort))
+    return;
   const SdoWrite& w = sdo_[sdo_next_];
   if (reply->index != w.index || reply->subindex != w.sub) return;  // a late answer to an earlier write
   sdo_waiting_ = false;
-  if (!reply->ok) {
+  if (reply->kind == cia402::SdoReplyKind::kAbort) {
     failed_index_ = w.index;
     failed_sub_ = w.sub;
     failed_abort_ = reply->abort_code;

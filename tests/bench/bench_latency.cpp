@@ -99,7 +99,6 @@ struct CanopenWork {
   fw::CycleFunction inner;
   fw::CanopenMaster* master = nullptr;
   sim::SimCia402Drives* drives = nullptr;
-  std::vector<double>* q = nullptr;
   void operator()(const fw::CycleInfo& info) noexcept {
     const double now = static_cast<double>(info.wake_ns) * 1e-9;
     master->begin_cycle(now);
@@ -191,7 +190,6 @@ int main(int argc, char** argv) {
     stamp.inner = &bus.master();
     stamp.clock = &clock;
     fw::CanopenMaster master;
-    std::vector<double> q(6);
     CanopenWork cw;
     if (canopen) {
       fw::CanopenMasterConfig mc;
@@ -216,7 +214,6 @@ int main(int argc, char** argv) {
       cw.inner = fn;
       cw.master = &master;
       cw.drives = &drives;
-      cw.q = &q;
       fn = fw::CycleFunction::bind(cw);
     }
     const fw::LatencyReport r = probe.run(clock, pc, fn);

@@ -1,6 +1,7 @@
 // CiA 402 / CiA 301 constants: statusword and controlword decoding against the standard's
 // tables (written here as bit patterns, a second formulation), COB-IDs, frame layouts
 // against hand-made byte buffers.
+#include "common/fieldbus/canopen_sdo.hpp"
 #include "common/fieldbus/cia402.hpp"
 
 #include <gtest/gtest.h>
@@ -164,9 +165,9 @@ TEST(Cia402Frames, LayoutsMatchHandMadeBytes) {
   expect_bytes(make_tpdo1(3, {0x1637, 0x12345678}), 0x183, {0x37, 0x16, 0x78, 0x56, 0x34, 0x12});
   expect_bytes(make_heartbeat(2, NmtState::kOperational), 0x702, {0x05});
   expect_bytes(make_emcy(2, {0x2310, 0x03}), 0x082, {0x10, 0x23, 0x03, 0, 0, 0, 0, 0});
-  expect_bytes(make_sdo_download_u8(4, 0x6060, 0, 8), 0x604, {0x2F, 0x60, 0x60, 0x00, 0x08, 0, 0, 0});
+  expect_bytes(make_sdo_download(4, 0x6060, 0, 8, 1), 0x604, {0x2F, 0x60, 0x60, 0x00, 0x08, 0, 0, 0});
   expect_bytes(make_sdo_download_ack(4, 0x6060, 0), 0x584, {0x60, 0x60, 0x60, 0x00, 0, 0, 0, 0});
-  expect_bytes(make_sdo_abort(4, 0x6061, 0, kSdoAbortNoObject), 0x584,
+  expect_bytes(make_sdo_abort(4, 0x6061, 0, kAbortNoObject), 0x584,
                {0x80, 0x61, 0x60, 0x00, 0x00, 0x00, 0x02, 0x06});
 }
 
@@ -185,14 +186,14 @@ TEST(Cia402Frames, ParsersInvertTheBuilders) {
   ASSERT_TRUE(emcy);
   EXPECT_EQ(emcy->code, 0x8611);
   EXPECT_EQ(emcy->error_register, 0x20);
-  const auto ack = parse_sdo_reply(make_sdo_download_ack(1, 0x6060, 0));
+  const auto ack = parse_sdo_server_reply(make_sdo_download_ack(1, 0x6060, 0));
   ASSERT_TRUE(ack);
-  EXPECT_TRUE(ack->ok);
+  EXPECT_EQ(ack->kind, SdoReplyKind::kDownloadAck);
   EXPECT_EQ(ack->index, 0x6060);
-  const auto abort = parse_sdo_reply(make_sdo_abort(1, 0x6060, 0, kSdoAbortValueRange));
+  const auto abort = parse_sdo_server_reply(make_sdo_abort(1, 0x6060, 0, kAbortValueRange));
   ASSERT_TRUE(abort);
-  EXPECT_FALSE(abort->ok);
-  EXPECT_EQ(abort->abort_code, kSdoAbortValueRange);
+  EXPECT_EQ(abort->kind, SdoReplyKind::kAbort);
+  EXPECT_EQ(abort->abort_code, kAbortValueRange);
   // Wrong lengths are refused.
   CanFrame short_pdo = make_tpdo1(1, {});
   short_pdo.dlc = 4;

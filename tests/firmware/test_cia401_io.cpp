@@ -6,6 +6,7 @@
 // allocation per cycle. The expected error-mode bytes are written out by hand here.
 #include "support/alloc_counter.hpp"
 #include "board/sim/sim_cia401_node.hpp"
+#include "common/fieldbus/canopen_sdo.hpp"
 #include "firmware/fieldbus/cia401_io.hpp"
 #include "board/sim/inproc_can_bus.hpp"
 
@@ -297,7 +298,7 @@ TEST_F(IoModule, RefusedConfigurationLatchesTheEstop) {
   EXPECT_TRUE(io_.estop_input());
   EXPECT_EQ(io_.failed_index(), 0x6206);
   EXPECT_EQ(io_.failed_subindex(), 1);
-  EXPECT_EQ(io_.failed_abort_code(), cia402::kSdoAbortNoObject);
+  EXPECT_EQ(io_.failed_abort_code(), cia402::kAbortNoObject);
   EXPECT_NE(node_.nmt(), cia402::NmtState::kOperational);  // never started
 }
 
