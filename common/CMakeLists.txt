@@ -40,4 +40,7 @@ coweld_library(coweld_common
   DIRS common/files common/model common/link
   FILES common/fieldbus/can_bus_load.cpp
   DEPS coweld_common_rt coweld_lcm_types yaml-cpp PkgConfig::SODIUM_PC)
-target_compile_definitions(coweld_common PUBLIC COWELD_DATA_DIR="${COWELD_DATA_DIR}")
+# The source tree's data folder, known to data_paths.cpp alone: an absolute path on every
+# compile line would make each checkout's objects differ (no ccache sharing between trees).
+set_source_files_properties("${PROJECT_SOURCE_DIR}/common/files/data_paths.cpp" PROPERTIES
+  COMPILE_DEFINITIONS COWELD_DATA_DIR="${COWELD_DATA_DIR}")

@@ -81,6 +81,9 @@ foreach(layer common board firmware host integration cli)
       target_compile_definitions(${name} PRIVATE COWELD_PAPER_JOB="${COWELD_PAPER_JOB}"
         COWELD_PAPER_CLEAR_LINUX_JOB="${COWELD_PAPER_CLEAR_LINUX_JOB}")
     endif()
+    if(test_text MATCHES "COWELD_DATA_DIR")
+      target_compile_definitions(${name} PRIVATE COWELD_DATA_DIR="${COWELD_DATA_DIR}")
+    endif()
     if(layer STREQUAL "cli" OR layer STREQUAL "integration" OR layer STREQUAL "firmware")
       target_compile_definitions(${name} PRIVATE COWELD_BIN_DIR="$<TARGET_FILE_DIR:coweld>"
         COWELD_FW="$<TARGET_FILE:coweld-fw>")
