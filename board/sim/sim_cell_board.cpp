@@ -165,6 +165,18 @@ void SimCellBoard::sleep_until_ns(std::int64_t t) noexcept {
   }
 }
 
+void SimCellBoard::cycle() noexcept {
+  if (clock_step_ns_ != 0) {
+    now_ns_ += clock_step_ns_;
+    virt0_ns_ += clock_step_ns_;  // pacing: the jump is not time to wait for
+    clock_step_ns_ = 0;
+  }
+  if (stall_cycles_ > 0) {
+    --stall_cycles_;
+    sleep_until_ns(now_ns_ + stall_ns_);
+  }
+}
+
 void SimCellBoard::set_gripper(int robot, bool closed) noexcept {
   if (robot < 0 || robot >= robot_count()) return;
   if (closed) {

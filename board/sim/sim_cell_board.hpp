@@ -80,6 +80,8 @@ class SimCellBoard final : public board::BoardClock, public board::BoardIo {
   void sleep_until_ns(std::int64_t t) noexcept override;
 
   // ---- BoardIo ----
+  /// The start of a controller cycle: an injected stall or clock step takes effect here.
+  void cycle() noexcept override;
   void set_gripper(int robot, bool closed) noexcept override;
   void set_fixture_clamp(bool clamped) noexcept override;
   void set_arc(bool on) noexcept override { arc_ = on; }
@@ -92,6 +94,16 @@ class SimCellBoard final : public board::BoardClock, public board::BoardIo {
   // ---- fault injection and observation ----
   void set_estop_input(bool open) noexcept { estop_.store(open, std::memory_order_release); }
   void set_collision_inputs(std::uint32_t bits) noexcept { collisions_.store(bits, std::memory_order_release); }
+  /// Each of the next `cycles` controller cycles takes `ns` longer than it computes: the
+  /// controller is preempted at the cycle's start while the cell (plant, drives, sensors)
+  /// goes on (an overrun burst).
+  void stall_cycles(int cycles, std::int64_t ns) noexcept {
+    stall_cycles_ = cycles;
+    stall_ns_ = ns;
+  }
+  /// At the next cycle's start the board clock jumps `ns` ahead while the cell stands still
+  /// (a clock fault: the time the controller reads is wrong, not the world).
+  void step_clock(std::int64_t ns) noexcept { clock_step_ns_ = ns; }
   bool arc() const noexcept { return arc_; }
   int robot_count() const noexcept { return static_cast<int>(robots_.size()); }
   /// The controller's end of robot r's simulated F/T sensor link (nullptr: it has none). The
@@ -122,6 +134,9 @@ class SimCellBoard final : public board::BoardClock, public board::BoardIo {
   bool arc_ = false;
   std::atomic<bool> estop_{false};
   std::atomic<std::uint32_t> collisions_{0};
+  int stall_cycles_ = 0;
+  std::int64_t stall_ns_ = 0;
+  std::int64_t clock_step_ns_ = 0;
   bool paced_ = false;
   std::chrono::steady_clock::time_point wall0_{};
   std::int64_t virt0_ns_ = 0;

@@ -232,7 +232,8 @@ std::uint16_t SimCia402Drive::statusword() const noexcept {
 
 void SimCia402Drive::publish() noexcept {
   od_.set(0x6041, 0, statusword());
-  od_.set(0x6064, 0, static_cast<std::uint32_t>(actual_));
+  // Wraps like the encoder's 32-bit count would.
+  od_.set(0x6064, 0, static_cast<std::uint32_t>(actual_) + static_cast<std::uint32_t>(encoder_offset_));
   od_.set(0x1001, 0, error_register());
 }
 

@@ -111,6 +111,9 @@ class SimCia402Drive {
   void stop_heartbeat(bool stopped) noexcept { heartbeat_stopped_ = stopped; }
   /// The actual position stops following the target (a blocked axis).
   void freeze(bool frozen) noexcept { frozen_ = frozen; }
+  /// The position the drive reports (0x6064, TPDO1) is `counts` off the axis's real one (an
+  /// encoder that slipped or lost its homing); the axis itself moves as before.
+  void offset_encoder(std::int32_t counts) noexcept { encoder_offset_ = counts; }
   /// Power off and on: as reset node, but Not ready to switch on first; an enabled drive drops
   /// torque (the position stays: absolute encoder). The boot-up message goes at the next step.
   void power_cycle(double now) noexcept;
@@ -213,6 +216,7 @@ class SimCia402Drive {
   bool limit_active_ = false;
   bool heartbeat_stopped_ = false;
   bool frozen_ = false;
+  std::int32_t encoder_offset_ = 0;
   std::uint8_t fault_register_ = 0;  // error register of the present fault (0x1001)
   bool emcy_due_ = false;
   cia402::Emcy emcy_{};

@@ -1,5 +1,7 @@
 #include "firmware/runtime/executive.hpp"
 
+#include <algorithm>
+
 namespace coweld::fw {
 
 Executive::Executive(board::BoardClock& clock, const ExecutiveConfig& config,
@@ -67,10 +69,12 @@ RunResult Executive::run_cycles(std::uint64_t n) noexcept {
     const bool overrun = next > k_ + 1;
     const std::uint64_t skipped = next - k_ - 1;
     stats_.record(wake - due, end - wake, overrun, skipped);
-    if (overrun && !fault_.present() && stats_.overrun_streak() >= config_.overrun_limit) {
+    // Missed slots, in a row of overruns or in one long one (a stall, a clock step): either
+    // way the drives went that many periods without a setpoint.
+    const std::uint64_t missed = std::max<std::uint64_t>(stats_.overrun_streak(), skipped);
+    if (overrun && !fault_.present() && missed >= config_.overrun_limit) {
       fault_ = make_fault(FaultKind::kCycleOverrun, k_, kNoIndex, kNoIndex, kNoIndex,
-                          static_cast<double>(stats_.overrun_streak()),
-                          static_cast<double>(config_.overrun_limit));
+                          static_cast<double>(missed), static_cast<double>(config_.overrun_limit));
     }
     k_ = next;
     ++executed_;

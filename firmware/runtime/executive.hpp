@@ -12,11 +12,13 @@
 //   - counted (stats().overruns()), and the missed slots are skipped and counted
 //     (stats().skipped_cycles()): the next cycle is the first grid slot due at or after `end`, so a
 //     late controller never runs a burst of catch-up cycles;
-//   - overrun_limit overruns in a row latch a fault: status() == ExecStatus::kFault and
-//     fault() = FaultCause{cycle_overrun, measured = streak, limit = overrun_limit,
-//     cycle = grid index of the cycle that completed the streak}. The executive keeps
-//     cycling after the fault: the cycle function must still run to command the E-stop
-//     (reaction_for(cycle_overrun) == estop). clear_fault() unlatches it (reset command).
+//   - overrun_limit overruns in a row, or one overrun that skips overrun_limit slots (a
+//     stall, a step of the clock), latch a fault: status() == ExecStatus::kFault and
+//     fault() = FaultCause{cycle_overrun, measured = the streak or the skipped slots, whichever
+//     is larger, limit = overrun_limit, cycle = grid index of the cycle that completed it}.
+//     The executive keeps cycling after the fault: the cycle function must still run to
+//     command the E-stop (reaction_for(cycle_overrun) == estop). clear_fault() unlatches it
+//     (reset command).
 //
 // Threads: run_cycles()/run() and everything else belong to the RT thread; only
 // request_stop() may be called from another thread (an atomic flag, checked before each
@@ -74,7 +76,7 @@ class CycleFunction {
 
 struct ExecutiveConfig {
   std::int64_t period_ns = 4'000'000;  // 2, 4 and 5 ms are the intended periods
-  std::uint32_t overrun_limit = 3;     // this many overruns in a row -> fault (>= 1)
+  std::uint32_t overrun_limit = 3;     // this many overruns in a row, or slots skipped by one, -> fault (>= 1)
 };
 
 enum class ExecStatus : std::uint8_t {

@@ -353,6 +353,30 @@ TEST(Executive, OverrunsInARowLatchACycleOverrunFault) {
   EXPECT_EQ(ex.run_cycles(3).status, ExecStatus::kOk);
 }
 
+// One stall as long as overrun_limit periods leaves the drives as long without a setpoint as
+// overrun_limit overruns in a row: the same fault. One slot fewer is counted, not latched.
+TEST(Executive, OneOverrunThatSkipsTheLimitsSlotsLatchesTheFault) {
+  sim::VirtualClock clock(0);
+  Recorder rec;
+  rec.clock = &clock;
+  rec.compute_ns = 1 * kMs;
+  rec.compute_override[2] = 4 * kMs * 2 + 2 * kMs;  // ends at 8 + 10 ms: slots 3, 4 skipped (2 < 3)
+  rec.compute_override[4] = 4 * kMs * 3 + 1 * kMs;  // 13 ms: slots skipped 3 = the limit
+  Executive ex(clock, {4 * kMs, 3}, CycleFunction::bind(rec));
+  ex.start_at(0);
+  ex.run_cycles(4);
+  EXPECT_EQ(ex.status(), ExecStatus::kOk) << "two slots skipped by one overrun is below the limit";
+  EXPECT_EQ(ex.stats().skipped_cycles(), 2u);
+  ex.run_cycles(2);
+  ASSERT_EQ(ex.status(), ExecStatus::kFault);
+  const FaultCause& f = ex.fault();
+  EXPECT_EQ(f.kind, FaultKind::kCycleOverrun);
+  EXPECT_EQ(f.cycle, rec.seen[4].cycle);
+  EXPECT_DOUBLE_EQ(f.measured, 3.0);  // slots skipped
+  EXPECT_DOUBLE_EQ(f.limit, 3.0);
+  EXPECT_EQ(ex.stats().longest_overrun_streak(), 1u);
+}
+
 TEST(Executive, RandomOverrunsMatchAnIndependentRecount) {
   sim::VirtualClock clock(0);
   sim::VirtualClockNoise noise;
