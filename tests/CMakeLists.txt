@@ -76,7 +76,7 @@ foreach(layer common board firmware host integration cli)
     if(name IN_LIST COWELD_SLOW_TESTS)
       list(APPEND labels slow)
     endif()
-    if(test_text MATCHES "support/paper_job\\.hpp|COWELD_PAPER_JOB|COWELD_PAPER_CLEAR_LINUX_JOB")
+    if(test_text MATCHES "support/(paper_job|running_cell)\\.hpp|COWELD_PAPER_JOB|COWELD_PAPER_CLEAR_LINUX_JOB")
       add_dependencies(${name} coweld_test_paper_job)
       target_compile_definitions(${name} PRIVATE COWELD_PAPER_JOB="${COWELD_PAPER_JOB}"
         COWELD_PAPER_CLEAR_LINUX_JOB="${COWELD_PAPER_CLEAR_LINUX_JOB}")

@@ -16,6 +16,7 @@
 #include "board/sim/inproc_can_bus.hpp"
 #include "host/plan/planner.hpp"
 #include "support/paper_job.hpp"
+#include "support/running_cell.hpp"
 #include "support/temp_dir.hpp"
 
 #include <gtest/gtest.h>
@@ -35,94 +36,11 @@ using coweld::sim::InprocCanBus;
 
 namespace {
 
+using test::describe;
 using test::paper_job_bytes;
+using test::stage;
 
-std::string describe(FwRuntime& rt) {
-  char buf[256];
-  format_fault(rt.controller().machine().latched_cause(), buf, sizeof buf);
-  return std::string(to_string(rt.controller().state())) + " (" + buf + ")";
-}
-
-bool stage(FwRuntime& rt, const std::vector<std::uint8_t>& bytes, std::uint8_t& slot, std::string& why) {
-  slot = rt.store().staging_slot();
-  if (slot == kNoSlot) {
-    why = "no staging slot";
-    return false;
-  }
-  auto buf = rt.store().buffer(slot);
-  std::memcpy(buf.data(), bytes.data(), bytes.size());
-  JobView view;
-  const JobResult res = view.open(buf.first(bytes.size()));
-  if (!res.ok()) {
-    why = res.what();
-    return false;
-  }
-  char text[256] = {};
-  const bool ok = rt.controller().admit(slot, view, text, sizeof text);
-  why = text;
-  return ok;
-}
-
-/// A runtime with the paper job loaded and started, run until `until`.
-class Running : public ::testing::Test {
- protected:
-  void SetUp() override {
-    rt_ = std::make_unique<FwRuntime>(read_fw_config(data_dir() / "controllers" / "paper-sim.yaml"), RuntimeOptions{});
-    rt_->start_inline();
-    cycles_until(State::kIdle, 400);
-    std::uint8_t slot = 0;
-    std::string why;
-    ASSERT_TRUE(stage(*rt_, paper_job_bytes(), slot, why)) << why;
-    ASSERT_TRUE(c().post(Command{CommandKind::kLoad, 1, slot}));
-    rt_->run_cycles(1);
-    ASSERT_EQ(c().state(), State::kJobLoaded) << describe(*rt_);
-    ASSERT_TRUE(c().post(Command{CommandKind::kStart, 2, 0}));
-  }
-
-  CellController& c() { return rt_->controller(); }
-  sim::SimCellBoard& board() { return *rt_->sim_board(); }
-
-  /// Runs until the state is s; returns false after `limit` cycles.
-  bool cycles_until(State s, std::uint64_t limit) {
-    for (std::uint64_t k = 0; k < limit; ++k) {
-      if (c().state() == s) return true;
-      rt_->run_cycles(1);
-      drain();
-    }
-    return c().state() == s;
-  }
-  void run(std::uint64_t n) {
-    for (std::uint64_t k = 0; k < n; ++k) {
-      rt_->run_cycles(1);
-      drain();
-    }
-  }
-  void drain() {
-    TelemetrySample t;
-    while (c().pop_telemetry(t)) {
-      last_ = t;
-      // The following check as the supervisor does it: the answered target against its window.
-      for (int r = 0; r < t.robot_count; ++r) {
-        const double q = t.following_ratio[static_cast<std::size_t>(r)];
-        if (q > 0.0) {
-          following_ratio_max_ = std::max(following_ratio_max_, q);
-          ++following_checked_;
-        }
-      }
-    }
-  }
-  /// The latest status (read_status only reports what is new since the last read).
-  ControllerStatus status() {
-    c().read_status(status_);
-    return status_;
-  }
-
-  std::unique_ptr<FwRuntime> rt_;
-  TelemetrySample last_;
-  ControllerStatus status_;
-  double following_ratio_max_ = 0.0;  // over every drained sample
-  long following_checked_ = 0;
-};
+class Running : public test::RunningCell {};
 
 }  // namespace
 
@@ -333,94 +251,7 @@ TEST_F(Running, BlockedObjectMidWeldTripsTheWrenchReflexWithTheGripsClosed) {
               100.0 * worst, lim.contact[0]);
 }
 
-// A fault matrix (table-driven, through the real firmware on the sim board): each row injects one
-// fault in one phase and names the state the cell must reach, within how many cycles, for which
-// cause; every row then checks what must not be lost: the cell at rest with the arc off, no
-// drive enabled after a fault's stop, the grippers still closed when the chain was closed, and
-// the accepted job intact (still the active one, still valid).
-struct FaultRow {
-  const char* name;
-  State phase;        // injected this many cycles (after) into this state
-  int after;
-  void (*inject)(sim::SimCellBoard&);
-  State expect;       // reached within `bound` cycles
-  int bound;
-  std::array<FaultKind, 4> kinds;  // the latched cause is one of these (kNone: any)
-};
-
-std::ostream& operator<<(std::ostream& o, const FaultRow& r) { return o << r.name; }
-
-constexpr FaultKind kAny = FaultKind::kNone;
-const FaultRow kFaultMatrix[] = {
-    {"ft_silent_in_weld", State::kWeld, 50, [](sim::SimCellBoard& b) { b.ft_server(0)->halt(); }, State::kFault, 5,
-     {FaultKind::kFtTimeout, FaultKind::kFtTimeout, FaultKind::kFtTimeout, FaultKind::kFtTimeout}},
-    {"ft_error_status_in_weld", State::kWeld, 50,
-     [](sim::SimCellBoard& b) {
-       sim::SimFtFaults f;
-       f.status = 0x400;
-       b.ft_server(1)->set_faults(f);
-     },
-     State::kFault, 6, {FaultKind::kFtTimeout, FaultKind::kFtTimeout, FaultKind::kFtTimeout, FaultKind::kFtTimeout}},
-    {"ft_spike_in_weld", State::kWeld, 50,
-     [](sim::SimCellBoard& b) { b.ft_server(0)->corrupt_next(sim::FtCorruption::kSaturated); }, State::kFault, 4,
-     {FaultKind::kContactForce, FaultKind::kWrenchRate, FaultKind::kInternalForceError, FaultKind::kExternalForceError}},
-    {"drive_emcy_in_weld", State::kWeld, 100,
-     [](sim::SimCellBoard& b) { b.drives(1).drive(2).inject_emcy(0x8611, 0x01, true); }, State::kFault, 20,
-     {FaultKind::kDriveFault, FaultKind::kDriveFault, FaultKind::kDriveFault, FaultKind::kDriveFault}},
-    {"drive_power_cycled_in_weld", State::kWeld, 100,
-     [](sim::SimCellBoard& b) { b.drives(0).drive(1).power_cycle(static_cast<double>(b.now_ns()) * 1e-9); },
-     State::kEstop, 20, {kAny, kAny, kAny, kAny}},
-    {"estop_in_approach", State::kApproach, 20, [](sim::SimCellBoard& b) { b.set_estop_input(true); }, State::kEstop, 2,
-     {FaultKind::kEstopInput, FaultKind::kEstopInput, FaultKind::kEstopInput, FaultKind::kEstopInput}},
-    {"estop_in_weld", State::kWeld, 50, [](sim::SimCellBoard& b) { b.set_estop_input(true); }, State::kEstop, 2,
-     {FaultKind::kEstopInput, FaultKind::kEstopInput, FaultKind::kEstopInput, FaultKind::kEstopInput}},
-    {"collision_sensor_in_weld", State::kWeld, 50, [](sim::SimCellBoard& b) { b.set_collision_inputs(1u << 2); },
-     State::kEstop, 2, {FaultKind::kCollision, FaultKind::kCollision, FaultKind::kCollision, FaultKind::kCollision}},
-    {"workpiece_blocked_in_weld", State::kWeld, 200, [](sim::SimCellBoard& b) { b.plant().block_object(true); },
-     State::kFault, 25,
-     {FaultKind::kWrenchRate, FaultKind::kContactForce, FaultKind::kInternalForceError, FaultKind::kExternalForceError}},
-};
-
-class FaultMatrix : public Running, public ::testing::WithParamInterface<FaultRow> {};
-
-TEST_P(FaultMatrix, ReachesItsStateWithinItsBoundAndLosesNothing) {
-  const FaultRow& row = GetParam();
-  ASSERT_TRUE(cycles_until(row.phase, 4000)) << to_string(row.phase) << ": " << describe(*rt_);
-  run(static_cast<std::uint64_t>(row.after));
-  ASSERT_EQ(c().state(), row.phase) << describe(*rt_);
-  const bool chain_closed = row.phase == State::kWeld;
-  const JobView* job = rt_->store().active();
-  ASSERT_NE(job, nullptr);
-  const std::uint64_t samples = job->sample_count();
-  row.inject(board());
-  int n = 0;
-  while (c().state() != row.expect && n < row.bound + 50) {
-    run(1);
-    ++n;
-  }
-  ASSERT_EQ(c().state(), row.expect) << describe(*rt_);
-  EXPECT_LE(n, row.bound) << "cycles from the injection";
-  const FaultKind k = c().machine().latched_cause().kind;
-  const bool kind_ok = row.kinds[0] == kAny || std::find(row.kinds.begin(), row.kinds.end(), k) != row.kinds.end();
-  EXPECT_TRUE(kind_ok) << describe(*rt_);
-  std::printf("%-28s -> %s after %d cycles (bound %d)\n", row.name, describe(*rt_).c_str(), n, row.bound);
-  run(400);
-  EXPECT_EQ(c().path().rate, 0.0);
-  EXPECT_FALSE(board().arc());
-  if (row.expect == State::kFault) {
-    for (int r = 0; r < 3; ++r) EXPECT_NE(c().master(r).request(), DriveRequest::kEnabled) << "robot " << r + 1;
-  }
-  if (chain_closed) {
-    for (int r = 0; r < 2; ++r) EXPECT_TRUE(board().plant().attached(r)) << "robot " << r + 1 << " let go";
-  }
-  ASSERT_EQ(rt_->store().active(), job) << "the accepted job is no longer the active one";
-  JobView again;
-  EXPECT_TRUE(again.open(job->bytes()).ok()) << "the accepted job's bytes changed";
-  EXPECT_EQ(again.sample_count(), samples);
-}
-
-INSTANTIATE_TEST_SUITE_P(Rows, FaultMatrix, ::testing::ValuesIn(kFaultMatrix),
-                         [](const ::testing::TestParamInfo<FaultRow>& i) { return std::string(i.param.name); });
+// The fault matrix (one fault per row, every phase): tests/integration/test_fault_matrix.cpp.
 
 TEST_F(Running, LoadWhileWeldingIsBusyAndTheRunningJobIsUntouched) {
   ASSERT_TRUE(cycles_until(State::kWeld, 3000)) << describe(*rt_);
