@@ -35,7 +35,19 @@ if(COWELD_WERROR)
 endif()
 
 if(COWELD_SANITIZE STREQUAL "address")
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # ASan + UBSan, every report fatal (-fno-sanitize-recover=all). Three UBSan checks are left
+  # out because they cost more compile time than they earn here (measured on test_impedance.cpp,
+  # clang 14 -O1: 64 s of CPU with them, 42 s without, 30 s for ASan alone, 40 s for g++ -O1
+  # plain): vptr and function (dynamic type of polymorphic objects and of function pointers;
+  # the code has few virtuals and no casts of function pointers) and object-size (ASan's
+  # bounds checks cover it). Null, alignment (Eigen's fixed-size vectorised types), bounds,
+  # shifts, signed overflow, float-to-int casts and the rest stay on.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    add_compile_options(-fno-sanitize=vptr,function,object-size)
+  else()
+    add_compile_options(-fno-sanitize=vptr,object-size)
+  endif()
   add_link_options(-fsanitize=address,undefined)
 elseif(COWELD_SANITIZE STREQUAL "thread")
   add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
