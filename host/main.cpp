@@ -12,6 +12,7 @@
 #include "host/cli/plan_commands.hpp"
 #include "host/cli/robot_commands.hpp"
 #include "host/cli/sim_commands.hpp"
+#include "host/cli/view_commands.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -29,6 +30,7 @@ int main(int argc, char** argv) {
   coweld::cli::add_plan_commands(app);
   coweld::cli::add_robot_commands(app);
   coweld::cli::add_sim_commands(app);
+  coweld::cli::add_view_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
