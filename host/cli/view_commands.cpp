@@ -46,19 +46,23 @@ struct Still {
   std::string name;
   std::size_t sample = 0;
   std::string what;
+  std::string view;  // "" the whole cell, "workpiece" close to it
 };
 
 std::vector<Still> stills(const Job& job, const std::optional<JobCheckReport>& check) {
   const std::vector<std::size_t> ref = view::reference_samples(job, nullptr);
-  std::vector<Still> out{{"start.png", 0, "the first sample"}};
-  if (ref.size() > 1) out.push_back({"mid-weld.png", ref[1], "the middle of the weld"});
+  std::vector<Still> out{{"start.png", 0, "the first sample", ""}};
+  if (ref.size() > 1) {
+    out.push_back({"mid-weld.png", ref[1], "the middle of the weld", ""});
+    out.push_back({"mid-weld-workpiece.png", ref[1], "the middle of the weld, close to the workpiece", "workpiece"});
+  }
   if (check) {
     // The smallest clearance of any class (the first class on ties, e.g. several colliding).
     const ClassMinimum* best = nullptr;
     for (const ClassMinimum& m : check->minimum) {
       if (m.found && (best == nullptr || m.clearance.distance < best->clearance.distance)) best = &m;
     }
-    if (best != nullptr) out.push_back({"min-clearance.png", best->sample, "the smallest clearance"});
+    if (best != nullptr) out.push_back({"min-clearance.png", best->sample, "the smallest clearance", ""});
   }
   return out;
 }
@@ -154,7 +158,8 @@ void run(const ViewOpts& o) {
     fs::remove(log, ec);
     for (const Still& s : stills(job, check)) {
       const fs::path file = fs::path(o.png) / s.name;
-      view::chromium_screenshot(co, html, "#sample=" + std::to_string(s.sample), file, log);
+      view::chromium_screenshot(co, html, "#sample=" + std::to_string(s.sample) + (s.view.empty() ? "" : "&view=" + s.view),
+                                file, log);
       std::cout << "still         " << file.string() << ": sample " << s.sample << " (t "
                 << fixed(job.samples[s.sample].t, 3) << " s), " << s.what << "\n";
     }

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <tuple>
 
 namespace coweld::view {
 namespace {
@@ -164,6 +165,33 @@ json phases_json(const Job& job) {
   if (chain_from >= 0) add("closed chain", chain_from, last);
   if (arc_from >= 0) add("arc on", arc_from, last);
   return phases;
+}
+
+/// The planner's steps as the events bound them (host/plan/planner.cpp): approach up to the
+/// first grasp, grasp up to the first arc on, weld to the last arc off, release to the last
+/// release, retreat to the end. Empty when the job has no grasp or no arc.
+json steps_json(const Job& job) {
+  json steps = json::array();
+  if (job.samples.empty()) return steps;
+  const long last = static_cast<long>(job.samples.size()) - 1;
+  long grasp = -1, arc_on = -1, arc_off = -1, release = -1;
+  for (const JobEvent& e : job.events) {
+    const long k = std::min<long>(static_cast<long>(e.sample), last);
+    if (e.kind == JobEventKind::kGrasp && grasp < 0) grasp = k;
+    if (e.kind == JobEventKind::kArcOn && arc_on < 0) arc_on = k;
+    if (e.kind == JobEventKind::kArcOff) arc_off = k;
+    if (e.kind == JobEventKind::kRelease) release = k;
+  }
+  if (grasp < 0 || arc_on < grasp || arc_off < arc_on || release < arc_off) return steps;
+  const std::array<std::tuple<const char*, long, long>, 5> bounds{{{"approach", 0, grasp - 1},
+                                                                   {"grasp", grasp, arc_on - 1},
+                                                                   {"weld", arc_on, arc_off},
+                                                                   {"release", arc_off + 1, release},
+                                                                   {"retreat", release + 1, last}}};
+  for (const auto& [name, first, end] : bounds) {
+    if (end >= first) steps.push_back({{"name", name}, {"first", first}, {"last", end}});
+  }
+  return steps;
 }
 
 json events_json(const Job& job) {
@@ -407,6 +435,7 @@ nlohmann::json scene_model(const SceneInputs& in) {
                 {"events", events_json(job)},
                 {"torch_path", torch_path_json(job, robots, phases)},
                 {"phases", std::move(phases)},
+                {"steps", steps_json(job)},
                 {"reference", reference_json(cell, job, robots, in.check)}};
   scene["check"] = in.check != nullptr ? check_json(*in.check) : json(nullptr);
   scene["map"] = in.map != nullptr ? map_json(*in.map, in.map_file, in.max_voxels) : json(nullptr);

@@ -298,6 +298,13 @@
     orbit.dist = 0.8 * Math.max(size.x, size.y, size.z) / Math.tan(camera.fov * Math.PI / 360);
     placeCamera();
   }
+  function frameWorkpiece() {
+    object.getWorldPosition(target);
+    orbit.dist = 0.7;
+    placeCamera();
+  }
+  document.getElementById("frame-cell").addEventListener("click", function () { frameAll(); showSample(current); });
+  document.getElementById("frame-work").addEventListener("click", function () { frameWorkpiece(); render(); });
   (function () {
     var drag = null;
     renderer.domElement.addEventListener("contextmenu", function (e) { e.preventDefault(); });
@@ -349,8 +356,9 @@
     h.push('<div class="note">cell ' + esc(scene.cell.name) + ", " + scene.job.robots + " robots, " + count +
            " samples of " + fmt(period * 1000, 1) + " ms (" + fmt(scene.job.duration, 2) + " s), " +
            scene.events.length + " events</div>");
-    var ph = phasesAt(k);
-    h.push("<h2>sample " + k + " &middot; t " + fmt(t, 3) + " s &middot; " + (ph.length ? esc(ph.join(", ")) : "free motion") + "</h2>");
+    var ph = phasesAt(k), step = scene.steps.filter(function (s) { return k >= s.first && k <= s.last; });
+    h.push("<h2>sample " + k + " &middot; t " + fmt(t, 3) + " s &middot; " + (step.length ? esc(step[0].name) + " &middot; " : "") +
+           (ph.length ? esc(ph.join(", ")) : "free motion") + "</h2>");
     h.push("<table><tr><th>joints (deg, plan)</th><th>J1</th><th>J2</th><th>J3</th><th>J4</th><th>J5</th><th>J6</th></tr>");
     var ti = traceIndex(t);
     robots.forEach(function (r, i) {
@@ -487,7 +495,7 @@
   }
   window.addEventListener("resize", resize);
 
-  // --- the URL hash picks the sample: #t=12.5 or #sample=2500 ---------------------------------
+  // --- the URL hash picks the sample (#t=12.5 or #sample=2500) and the view (&view=workpiece) -
   function fromHash() {
     var m = /(?:^|[#&])t=([-+0-9.eE]+)/.exec(location.hash), n = /(?:^|[#&])sample=([0-9]+)/.exec(location.hash);
     if (m) return sampleAt(Number(m[1]));
@@ -532,6 +540,7 @@
   resize();
   var k0 = fromHash();
   showSample(k0);
+  if (/(?:^|[#&])view=workpiece/.test(location.hash)) { frameWorkpiece(); render(); }
   status.sample = k0;
   status.t = timeOf(k0);
   status.nonbackground_pixels = drawnPixels();
