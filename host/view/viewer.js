@@ -276,6 +276,9 @@
     drawTimeline();
     slider.value = String(k);
     render();
+    status.sample = k;
+    status.t = timeOf(k);
+    if (status.ready) writeStatus();
   }
 
   function render() { renderer.render(world, camera); }
@@ -541,12 +544,12 @@
   var k0 = fromHash();
   showSample(k0);
   if (/(?:^|[#&])view=workpiece/.test(location.hash)) { frameWorkpiece(); render(); }
-  status.sample = k0;
-  status.t = timeOf(k0);
   status.nonbackground_pixels = drawnPixels();
   status.check = check ? { spans: check.spans.length, classes: check.classes.filter(function (c) { return c.found; }).length } : null;
   status.voxels = scene.map ? scene.map.drawn : 0;
   status.trace_points = trace ? trace.t.length : 0;
   status.ready = true;
   writeStatus();
+  // #...&play starts playing at once (status.sample follows the playback).
+  if (/(?:^|[#&])play(?:&|$)/.test(location.hash)) playButton.click();
 })();

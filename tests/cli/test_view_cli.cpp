@@ -15,6 +15,7 @@
 #include <nlohmann/json.hpp>
 #include <zlib.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
@@ -37,12 +38,20 @@ const char* kChromiumFlags =
     " --headless --no-sandbox --disable-gpu --use-angle=swiftshader --enable-unsafe-swiftshader --hide-scrollbars"
     " --no-first-run";
 
+/// Runs headless Chromium with `args` on a profile of its own (tests may run in parallel; two
+/// browsers on one profile would hand their pages to each other), at most `seconds` long.
+test::ShellRun chromium(const std::string& args, int seconds = 300, bool with_stderr = false) {
+  return test::sh("p=$(mktemp -d) && timeout " + std::to_string(seconds) + " chromium" + kChromiumFlags +
+                      " --user-data-dir=\"$p\" " + args + "; rc=$?; rm -rf \"$p\"; exit $rc",
+                  with_stderr);
+}
+
 /// Why Chromium cannot be used here, or "" when it can (it printed a page's DOM).
 std::string chromium_problem() {
   static const std::string problem = [] {
     const test::ShellRun where = test::sh("command -v chromium", false);
     if (where.exit_code != 0) return std::string("chromium is not installed (Debian package chromium; tools/setup)");
-    const test::ShellRun r = test::sh(std::string("timeout 120 chromium") + kChromiumFlags + " --dump-dom about:blank", false);
+    const test::ShellRun r = chromium("--dump-dom about:blank", 120);
     if (r.exit_code != 0 || r.out.find("<body") == std::string::npos) {
       return "chromium does not start here (exit " + std::to_string(r.exit_code) + ")";
     }
@@ -76,10 +85,8 @@ nlohmann::json page_status(const std::string& dom) {
 }
 
 nlohmann::json load_in_chromium(const fs::path& page, const std::string& hash = "") {
-  const test::ShellRun r = test::sh(std::string("timeout 300 chromium") + kChromiumFlags +
-                                        " --window-size=1280,800 --virtual-time-budget=15000 --dump-dom 'file://" +
-                                        fs::absolute(page).string() + hash + "'",
-                                    false);
+  const test::ShellRun r = chromium("--window-size=1280,800 --virtual-time-budget=15000 --dump-dom 'file://" +
+                                    fs::absolute(page).string() + hash + "'");
   EXPECT_EQ(r.exit_code, 0);
   return page_status(r.out);
 }
@@ -249,13 +256,27 @@ TEST(CliView, TheHashPicksTheSample) {
   EXPECT_EQ(n["sample"].get<std::size_t>(), 7000u);
 }
 
+TEST(CliView, PlaysNoFasterThanRealTime) {
+  REQUIRE_CHROMIUM();
+  const Job& job = test::paper_job();
+  const auto t0 = std::chrono::steady_clock::now();
+  const nlohmann::json s = load_in_chromium(paper_page(), "#t=10&play");
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(s.is_object());
+  EXPECT_TRUE(s["ok"].get<bool>()) << s.dump();
+  // It played: the sample moved on from t = 10 s, by at most the browser's whole wall time.
+  const double played = s["t"].get<double>() - 10.0;
+  EXPECT_GT(played, 0.0) << s.dump();
+  EXPECT_LE(played, wall + 2.0 * job.header.period) << s.dump();
+}
+
 TEST(CliView, ScreenshotIsDrawn) {
   REQUIRE_CHROMIUM();
   const test::TempDir dir("coweld-test-view-shot");
   const fs::path png = dir.path() / "shot.png";
-  const test::ShellRun r = test::sh(std::string("timeout 300 chromium") + kChromiumFlags +
-                                    " --window-size=1000,700 --virtual-time-budget=15000 --screenshot=" + png.string() +
-                                    " 'file://" + fs::absolute(paper_page()).string() + "#sample=6000'");
+  const test::ShellRun r = chromium("--window-size=1000,700 --virtual-time-budget=15000 --screenshot=" + png.string() +
+                                    " 'file://" + fs::absolute(paper_page()).string() + "#sample=6000'",
+                                    300, true);
   ASSERT_EQ(r.exit_code, 0) << r.out;
   expect_drawn(png, 1000, 700);
 }
@@ -364,9 +385,7 @@ TEST(CliView, ShowsARecordedRun) {
   EXPECT_EQ(s["trace_points"].get<int>(), 40);
   // The page's panel at t = 1 s: the recording's joints (0.01 rad = 0.573 deg off the plan)
   // and force error |(0.3, 0.4, 0)| = 0.5 N.
-  const test::ShellRun dom = test::sh(std::string("timeout 300 chromium") + kChromiumFlags +
-                                          " --virtual-time-budget=15000 --dump-dom 'file://" + page.string() + "#t=1'",
-                                      false);
+  const test::ShellRun dom = chromium("--virtual-time-budget=15000 --dump-dom 'file://" + page.string() + "#t=1'");
   const auto panel = dom.out.find("id=\"panel\"");
   ASSERT_NE(panel, std::string::npos);
   const std::string text = dom.out.substr(panel, dom.out.find("id=\"timeline\"") - panel);
