@@ -10,9 +10,9 @@
 //   page nests one frame per link (Rz, Ry, Ry, Rz, Ry, Rz with the OPW offsets), so it computes
 //   the same FK as the C++ code from six joint values a robot;
 // - per sample only the joint values and the object pose, as integers of kJointQuantum rad,
-//   kPositionQuantum m and kQuaternionQuantum, each the difference to the sample before (the
-//   motion is smooth, most differences are one to three digits): every sample of the job, a
-//   few bytes a value. The page therefore draws each sample to within the quanta;
+//   kPositionQuantum m and kQuaternionQuantum, coded as second differences (the motion is
+//   smooth, most are one or two digits): every sample of the job, about two bytes a value. The
+//   page therefore draws each sample to within the quanta;
 // - "reference": at a few samples (start, mid-weld, each class's closest pair) the exact joint
 //   values and the world capsule endpoints the C++ check computes there; the page poses its
 //   chain at those joints and reports the largest difference (fk_max_error_m in its status).
@@ -64,8 +64,8 @@ nlohmann::json scene_model(const SceneInputs& in);
 /// closest sample when a check is given.
 std::vector<std::size_t> reference_samples(const Job& job, const JobCheckReport* check);
 
-/// Decodes a delta-coded integer series of the scene (for tests and tools): value k is
-/// quantum * (d_0 + ... + d_k).
-std::vector<double> decode_deltas(const nlohmann::json& deltas, double quantum);
+/// Decodes a series of the scene (for tests and tools): second differences d, so value k is
+/// quantum * n_k with n_k - n_(k-1) = d_0 + ... + d_k.
+std::vector<double> decode_series(const nlohmann::json& deltas, double quantum);
 
 }  // namespace coweld::view

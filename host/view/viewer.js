@@ -26,10 +26,10 @@
   var period = S.period;
   var BACKGROUND = 0x1d2229;
 
-  // --- samples: delta-coded integers -> Float64Array ---------------------------------------
-  function decode(deltas, quantum) {
-    var out = new Float64Array(deltas.length), n = 0;
-    for (var i = 0; i < deltas.length; ++i) { n += deltas[i]; out[i] = n * quantum; }
+  // --- samples: integers as second differences -> Float64Array (scene_model.hpp) -------------
+  function decode(d2, quantum) {
+    var out = new Float64Array(d2.length), step = 0, n = 0;
+    for (var i = 0; i < d2.length; ++i) { step += d2[i]; n += step; out[i] = n * quantum; }
     return out;
   }
   var Q = S.q.map(function (robot) { return robot.map(function (axis) { return decode(axis, S.joint_quantum); }); });

@@ -1,6 +1,6 @@
 // host/view/scene_model: the scene `coweld view` draws, from the build's paper job. Counts, the
-// delta-coded samples against the job, and the page's kinematic chain (rebuilt here from the
-// scene's numbers alone, as viewer.js nests its frames) against the collision check's capsules.
+// coded samples against the job, and the page's kinematic chain (rebuilt here from the scene's
+// numbers alone, as viewer.js nests its frames) against the collision check's capsules.
 #include "host/view/scene_model.hpp"
 
 #include "common/math/opw_kinematics.hpp"
@@ -130,7 +130,7 @@ TEST(SceneModel, SamplesDecodeToTheJobWithinTheirQuanta) {
   const json s = p.scene_without_check();
   for (std::size_t r = 0; r < p.job.robots.size(); ++r) {
     for (int a = 0; a < 6; ++a) {
-      const std::vector<double> q = view::decode_deltas(s["samples"]["q"][r][a], view::kJointQuantum);
+      const std::vector<double> q = view::decode_series(s["samples"]["q"][r][a], view::kJointQuantum);
       ASSERT_EQ(q.size(), p.job.samples.size());
       double worst = 0.0;
       for (std::size_t k = 0; k < q.size(); ++k) worst = std::max(worst, std::abs(q[k] - p.job.samples[k].robots[r].q[a]));
@@ -138,12 +138,12 @@ TEST(SceneModel, SamplesDecodeToTheJobWithinTheirQuanta) {
     }
   }
   for (int a = 0; a < 3; ++a) {
-    const std::vector<double> x = view::decode_deltas(s["samples"]["object_p"][a], view::kPositionQuantum);
+    const std::vector<double> x = view::decode_series(s["samples"]["object_p"][a], view::kPositionQuantum);
     for (std::size_t k = 0; k < x.size(); k += 101) {
       EXPECT_NEAR(x[k], p.job.samples[k].object.pose.position[a], 0.5 * view::kPositionQuantum + 1e-12);
     }
   }
-  const std::vector<double> w = view::decode_deltas(s["samples"]["object_q"][0], view::kQuaternionQuantum);
+  const std::vector<double> w = view::decode_series(s["samples"]["object_q"][0], view::kQuaternionQuantum);
   EXPECT_NEAR(w.back(), p.job.samples.back().object.pose.rotation.w(), 0.5 * view::kQuaternionQuantum + 1e-12);
 }
 
@@ -201,7 +201,7 @@ TEST(SceneModel, QuantisedSamplesPoseTheCapsulesWithinMicrometres) {
   const std::size_t k = p.job.samples.size() / 3;
   for (std::size_t r = 0; r < p.robots.size(); ++r) {
     Joints q;
-    for (int a = 0; a < 6; ++a) q[a] = view::decode_deltas(s["samples"]["q"][r][a], view::kJointQuantum)[k];
+    for (int a = 0; a < 6; ++a) q[a] = view::decode_series(s["samples"]["q"][r][a], view::kJointQuantum)[k];
     const std::array<Pose, 8> f = page_frames(s["robots"][r], q);
     const std::vector<PosedCapsule> exact =
         posed_capsules(p.robots[r].name, p.robots[r].model, p.robots[r].base, p.job.samples[k].robots[r].q);
