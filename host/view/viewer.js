@@ -87,7 +87,7 @@
   }
 
   // Robots: base frame -> link 1..6 -> flange -> tcp.
-  var ROBOT_COLORS = { transfer: [0xe08a2e, 0xd4b23a, 0xc9743f, 0xb39b45], welding: [0x4f8fd8, 0x45b0c8] };
+  var ROBOT_COLORS = { transfer: [0xe08a2e, 0x5fb87a, 0xc9743f, 0x9bc45a], welding: [0x4f8fd8, 0x45b0c8] };
   var robots = scene.robots.map(function (r, i) {
     var root = new THREE.Group();
     setPose(root, r.base);
@@ -197,8 +197,9 @@
 
   // Closest pairs of the check: a line between the nearest points, shown near their sample.
   var pairLine = new THREE.Line(new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(), new THREE.Vector3()]),
-                                new THREE.LineBasicMaterial({ color: 0xffff00 }));
+                                new THREE.LineBasicMaterial({ color: 0xffff00, depthTest: false }));
   pairLine.visible = false;
+  pairLine.renderOrder = 10;  // drawn over everything: the nearest points are often inside a shape's neighbour
   world.add(pairLine);
   var pairDots = new THREE.Group(); world.add(pairDots);
   function shapeOf(label) {
@@ -261,8 +262,8 @@
           pairLine.geometry.computeBoundingSphere();
           pairLine.visible = true;
           [c.clearance.point_first, c.clearance.point_second].forEach(function (p) {
-            var d = new THREE.Mesh(sphereGeometry, new THREE.MeshBasicMaterial({ color: 0xffff00 }));
-            d.position.copy(v3(p)); d.scale.set(0.008, 0.008, 0.008); pairDots.add(d);
+            var d = new THREE.Mesh(sphereGeometry, new THREE.MeshBasicMaterial({ color: 0xffff00, depthTest: false }));
+            d.position.copy(v3(p)); d.scale.set(0.012, 0.012, 0.012); d.renderOrder = 10; pairDots.add(d);
           });
         }
       });
