@@ -309,6 +309,10 @@
   }
   document.getElementById("frame-cell").addEventListener("click", function () { frameAll(); showSample(current); });
   document.getElementById("frame-work").addEventListener("click", function () { frameWorkpiece(); render(); });
+  document.getElementById("toggle-panel").addEventListener("click", function () {
+    var p = document.getElementById("panel");
+    p.style.display = p.style.display === "none" ? "" : "none";
+  });
   (function () {
     var drag = null;
     renderer.domElement.addEventListener("contextmenu", function (e) { e.preventDefault(); });
