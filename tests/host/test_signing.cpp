@@ -1,12 +1,22 @@
 // Ed25519 signing, hex key files, the replay guard and the host's sequence file: RFC 8032 and
 // BLAKE2b known answers, tampering of every input, file modes, damaged files, and that the
-// controller-side calls do not allocate.
+// controller-side calls do not allocate. The controller's answer signatures (Ed25519ph over the
+// encoded answer, RFC 8032 known answer), the request digest, the freshness of a stamp, and
+// what signing and verifying one status costs.
 #include "support/alloc_counter.hpp"
+#include "common/link/answer_signing.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
+#include "host/link/answer_freshness.hpp"
 #include "host/link/sequence_file.hpp"
 
+#include <coweld_lcm/status_t.hpp>
+#include <coweld_lcm/telemetry_t.hpp>
 #include <gtest/gtest.h>
+#include <sodium.h>
+
+#include <chrono>
+#include <cstdio>
 
 #include <filesystem>
 #include <fstream>
@@ -242,6 +252,143 @@ TEST(Signing, VerifyAndDigestDoNotAllocate) {
   EXPECT_EQ(counter.count(), 0);
   EXPECT_TRUE(ok);
   EXPECT_TRUE(fresh);
+}
+
+// The answers are signed with libsodium's multi-part API, which is Ed25519ph (RFC 8032 5.1,
+// SHA-512 prehash, empty context): its TEST abc vector.
+TEST(AnswerSigning, LibsodiumMultiPartIsRfc8032Ed25519ph) {
+  init_sodium();
+  const auto seed = hex<32>("833fe62409237b9d62ec77587520911e9a759cec1d19755b7da901b96dca3d42");
+  const auto want = hex<64>(
+      "98a70222f0b8121aa9d30f813d683f809e462b469c7ff87639499bb94e6dae41"
+      "31f85042463c2a355a2003d062adf5aaa10b8c61e636062aaad11c2a26083406");
+  PublicKey pk{};
+  SecretKey sk{};
+  crypto_sign_seed_keypair(pk.data(), sk.data(), seed.data());
+  EXPECT_EQ(to_hex(pk), "ec172b93ad5e563bf4932c70e1245034c35467ef2efd4d64ebf819683467e2bf");
+  crypto_sign_state st;
+  crypto_sign_init(&st);
+  crypto_sign_update(&st, reinterpret_cast<const unsigned char*>("abc"), 3);
+  Signature sig{};
+  crypto_sign_final_create(&st, sig.data(), nullptr, sk.data());
+  EXPECT_EQ(sig, want);
+}
+
+Bytes encoded_status(const std::string& state) {
+  coweld_lcm::status_t m{};
+  m.state_name = state;
+  m.fault_text = "";
+  m.boot_id = 7;
+  m.answer_sequence = 3;
+  Bytes b(static_cast<std::size_t>(m.getEncodedSize()));
+  EXPECT_EQ(m.encode(b.data(), 0, static_cast<int>(b.size())), static_cast<int>(b.size()));
+  return b;
+}
+
+TEST(AnswerSigning, SignedBytesVerifyAndAnyChangeFails) {
+  init_sodium();
+  const KeyPair k = generate_key_pair();
+  const KeyPair other = generate_key_pair();
+  Bytes b = encoded_status("Weld");
+  EXPECT_FALSE(link::verify_answer(b, k.public_key)) << "unsigned: the zero signature";
+  ASSERT_TRUE(link::sign_answer(b, k.secret_key));
+  EXPECT_TRUE(link::verify_answer(b, k.public_key));
+  EXPECT_FALSE(link::verify_answer(b, other.public_key));
+  // Every byte counts: the fingerprint, each field, the signature itself.
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    Bytes t = b;
+    t[i] ^= 0x01;
+    EXPECT_FALSE(link::verify_answer(t, k.public_key)) << "byte " << i;
+  }
+  Bytes longer = b;
+  longer.push_back(0);
+  EXPECT_FALSE(link::verify_answer(longer, k.public_key));
+  EXPECT_FALSE(link::verify_answer(std::span(b).first(b.size() - 1), k.public_key));
+  // The signature is over the tag and the bytes: not a plain Ed25519 signature of the bytes
+  // (which another protocol might make), nor of a message without the tag.
+  const std::span<const std::uint8_t> body = std::span(b).first(b.size() - kSignatureSize);
+  Bytes plain = b;
+  const Signature s = sign(body, k.secret_key);
+  std::copy(s.begin(), s.end(), plain.end() - kSignatureSize);
+  EXPECT_FALSE(link::verify_answer(plain, k.public_key));
+  // Too short to hold a fingerprint and a signature: refused both ways, nothing written.
+  Bytes tiny(link::kMinAnswerSize - 1, 0xAB);
+  EXPECT_FALSE(link::sign_answer(tiny, k.secret_key));
+  EXPECT_EQ(tiny, Bytes(link::kMinAnswerSize - 1, 0xAB));
+  EXPECT_FALSE(link::verify_answer(tiny, k.public_key));
+  EXPECT_FALSE(link::verify_answer({}, k.public_key));
+}
+
+TEST(AnswerSigning, RequestDigestIsTaggedBlake2bOfTheBytes) {
+  init_sodium();
+  const Bytes a = encoded_status("Idle");
+  Bytes b = a;
+  b.back() ^= 1;
+  EXPECT_NE(link::request_digest(a), link::request_digest(b));
+  EXPECT_EQ(link::request_digest(a), link::request_digest(a));
+  Bytes tagged(link::kRequestTag.begin(), link::kRequestTag.end());
+  tagged.insert(tagged.end(), a.begin(), a.end());
+  EXPECT_EQ(link::request_digest(a), job_digest(tagged));
+  EXPECT_NE(link::request_digest(a), job_digest(a));
+}
+
+TEST(AnswerSigning, SignAndVerifyDoNotAllocate) {
+  init_sodium();
+  const KeyPair k = generate_key_pair();
+  Bytes b = encoded_status("Weld");
+  test::AllocCounter counter;
+  const bool signed_ok = link::sign_answer(b, k.secret_key);
+  const bool ok = link::verify_answer(b, k.public_key);
+  const Digest d = link::request_digest(b);
+  EXPECT_EQ(counter.count(), 0);
+  EXPECT_TRUE(signed_ok);
+  EXPECT_TRUE(ok);
+  EXPECT_NE(d, Digest{});
+}
+
+// What the comms thread pays per answer and the host per verification (printed; the bound is
+// only a sanity check against a pathological slowdown).
+TEST(AnswerSigning, CostPerStatusAndTelemetryMessage) {
+  init_sodium();
+  const KeyPair k = generate_key_pair();
+  Bytes status = encoded_status("Weld");
+  coweld_lcm::telemetry_t t{};
+  t.robot_count = 3;
+  t.q.assign(3, std::vector<double>(6, 0.1));
+  t.q_cmd = t.wrench = t.internal_error = t.q;
+  t.following_error.assign(3, 0.0);
+  t.following_ratio.assign(3, 0.0);
+  Bytes telemetry(static_cast<std::size_t>(t.getEncodedSize()));
+  ASSERT_EQ(t.encode(telemetry.data(), 0, static_cast<int>(telemetry.size())), static_cast<int>(telemetry.size()));
+  using Clock = std::chrono::steady_clock;
+  const auto per_call_us = [](auto&& f) {
+    const int n = 2000;
+    const auto t0 = Clock::now();
+    for (int i = 0; i < n; ++i) f();
+    return std::chrono::duration<double, std::micro>(Clock::now() - t0).count() / n;
+  };
+  bool all = true;
+  for (Bytes* b : {&status, &telemetry}) {
+    const double sign_us = per_call_us([&] { all = link::sign_answer(*b, k.secret_key) && all; });
+    const double verify_us = per_call_us([&] { all = link::verify_answer(*b, k.public_key) && all; });
+    std::printf("answer of %zu bytes: sign %.1f us, verify %.1f us\n", b->size(), sign_us, verify_us);
+    EXPECT_LT(sign_us, 5000.0);
+    EXPECT_LT(verify_us, 5000.0);
+  }
+  EXPECT_TRUE(all);
+}
+
+TEST(AnswerFreshness, NewerWithinAStartLaterAcrossStarts) {
+  link::AnswerFreshness f;
+  EXPECT_TRUE(f.accept({10, 5, 1000}));   // the first one a listener sees
+  EXPECT_FALSE(f.accept({10, 5, 2000}));  // the same answer again (a replay)
+  EXPECT_FALSE(f.accept({10, 4, 3000}));  // an older one of this start, whatever its clock
+  EXPECT_TRUE(f.accept({10, 6, 900}));    // within a start the number decides, not the clock
+  EXPECT_FALSE(f.accept({11, 99, 800}));  // another start, signed earlier: an old start replayed
+  EXPECT_TRUE(f.accept({12, 1, 5000}));   // the controller restarted: its clock is later
+  EXPECT_EQ(f.last().boot_id, 12u);
+  EXPECT_FALSE(f.accept({10, 7, 4000}));  // the earlier start's answers are now all stale
+  EXPECT_TRUE(f.accept({12, 2, 5001}));
 }
 
 }  // namespace
