@@ -136,6 +136,23 @@ PublicKey read_host_key_file(const YamlValue& v, const fs::path& dir) {
   }
 }
 
+// controller_secret_key_file: the controller's own secret key (it signs its answers), read by
+// the host's secret-key reader (common/link/signing.hpp read_secret_key_file: one line of hex,
+// refused when group or others may read it); its message gets this file, line and key.
+SecretKey read_controller_key_file(const YamlValue& v, const fs::path& dir) {
+  const fs::path file = relative_to(dir, v.text());
+  if (!fs::is_regular_file(file)) {
+    v.fail("key file '" + file.string() +
+           "' does not exist (a relative path is relative to this config's folder; coweld key gen --controller "
+           "makes one, tools/flash --controller-key installs it)");
+  }
+  try {
+    return read_secret_key_file(file);
+  } catch (const std::runtime_error& e) {
+    v.fail(e.what());
+  }
+}
+
 FwCanConfig read_can(const YamlValue& c, bool sim) {
   FwCanConfig can;
   const YamlValue kind = c.at("kind");
@@ -614,7 +631,8 @@ FwIoConfig read_io(const YamlValue& io, const std::vector<FwRobotConfig>& robots
 FwConfig read(const fs::path& file, bool check_load, bool read_key_file) {
   const YamlValue root = YamlValue::load_file(file, "controller");
   root.allow_keys({"format", "name", "period", "overrun_limit", "lcm_url", "host_public_key",
-                   "host_public_key_file", "job_capacity_mb", "telemetry_decimation", "rt",
+                   "host_public_key_file", "controller_secret_key_file", "job_capacity_mb",
+                   "telemetry_decimation", "rt",
                    "bus_load_limit", "safety", "robots", "sim", "io"});
   require_format(root, kFormat);
   const fs::path dir = file.parent_path().empty() ? fs::path(".") : file.parent_path();
@@ -643,6 +661,11 @@ FwConfig read(const fs::path& file, bool check_load, bool read_key_file) {
   if (key_file) {
     (void)key_file->text();  // a name is required either way
     if (read_key_file) c.host_public_key = read_host_key_file(*key_file, dir);
+  }
+  // The controller's secret stays on the controller: the host's reading never opens it.
+  if (const auto v = root.find("controller_secret_key_file")) {
+    (void)v->text();
+    if (read_key_file) c.controller_secret_key = read_controller_key_file(*v, dir);
   }
   if (const auto v = root.find("job_capacity_mb")) {
     c.job_capacity = static_cast<std::size_t>(v->integer_in(1, 1024)) << 20;

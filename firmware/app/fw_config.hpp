@@ -23,6 +23,12 @@
 //   host_public_key: 64 hex chars  # Ed25519; or host_public_key_file: path (relative to this file;
 //                                  #   one line of hex as coweld key gen writes it, read by
 //                                  #   common/link/signing.hpp read_key_file, as the host reads it)
+//   controller_secret_key_file: controller.key   # the controller's own Ed25519 secret key: it
+//                                  #   signs every answer (acks, status, telemetry) and the
+//                                  #   host pins its public half (--controller-key). Relative
+//                                  #   to this file; made by coweld key gen --controller,
+//                                  #   installed 0600 by tools/flash --controller-key; refused
+//                                  #   when group or others may read it. No inline form.
 //   job_capacity_mb: 32            # each of the two job buffers (active and staging)
 //   telemetry_decimation: 10       # publish one telemetry sample every N cycles
 //   rt: {priority: 80, cpu: 1, lock_memory: true}
@@ -86,6 +92,7 @@
 //       collision.robot1: {bit: 4, invert: true}   # optional, per robot
 
 #include "common/fieldbus/can_bus_load.hpp"
+#include "common/link/signing.hpp"
 #include "common/fieldbus/drive_setup.hpp"
 #include "common/fieldbus/etherdaq_protocol.hpp"
 #include "firmware/fieldbus/canopen_master.hpp"
@@ -179,6 +186,7 @@ struct FwConfig {
   std::uint32_t overrun_limit = 3;
   std::string lcm_url = "memq://";
   std::optional<std::array<std::uint8_t, 32>> host_public_key;
+  std::optional<SecretKey> controller_secret_key;  // controller_secret_key_file (never on the host)
   std::size_t job_capacity = 32u << 20;  // bytes per job buffer
   std::uint32_t telemetry_decimation = 10;
   FwRtConfig rt;
@@ -223,8 +231,9 @@ CanBusLoadConfig bus_load_config(const FwRobotConfig& robot);
 FwConfig read_fw_config_without_load_check(const std::filesystem::path& file);
 
 /// What the host reads of a controller configuration (coweld busload, coweld plan
-/// --controller): every check but the bus load, and host_public_key_file is not opened (it is
-/// provisioned on the controller; host_public_key stays empty then). Same file, same rules,
+/// --controller): every check but the bus load, and neither host_public_key_file nor
+/// controller_secret_key_file is opened (they are provisioned on the controller;
+/// host_public_key and controller_secret_key stay empty then). Same file, same rules,
 /// same messages as the controller's own reading.
 FwConfig read_fw_config_for_host(const std::filesystem::path& file);
 

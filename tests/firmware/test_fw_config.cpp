@@ -6,6 +6,7 @@
 #include "common/files/data_paths.hpp"
 #include "common/files/yaml_reader.hpp"
 #include "firmware/fieldbus/cia401_io.hpp"
+#include "common/link/signing.hpp"
 #include "firmware/app/fw_config.hpp"
 #include "firmware/fieldbus/axis_limits.hpp"
 #include "board/sim/inproc_can_bus.hpp"
@@ -228,6 +229,50 @@ TEST(FwConfig, KeyFileIsRelativeToTheConfigAndHex) {
   const FwConfig inline_key = read_fw_config(dir.write("d.yaml", "host_public_key: " + kKeyHex + "\n" + kBase));
   ASSERT_TRUE(inline_key.host_public_key.has_value());
   EXPECT_EQ((*inline_key.host_public_key)[10], 0xaa);
+}
+
+// The controller's secret key file: read as the host reads secret keys (one line of hex, the
+// public half consistent) and refused, naming the file, line and key, when group or others
+// may read it; the host's reading of the same config never opens it.
+TEST(FwConfig, ControllerSecretKeyFileIsPrivateAndStaysOnTheController) {
+  TempDir dir;
+  const KeyPair k = generate_key_pair();
+  write_secret_key_file(dir.path() / "board.key", k.secret_key);
+  const fs::path cfg = dir.write("c.yaml", "controller_secret_key_file: board.key\n" + kBase);
+  const FwConfig c = read_fw_config(cfg);
+  ASSERT_TRUE(c.controller_secret_key.has_value());
+  EXPECT_EQ(public_key_of(*c.controller_secret_key), k.public_key);
+  EXPECT_FALSE(read_fw_config_for_host(cfg).controller_secret_key.has_value());
+
+  fs::permissions(dir.path() / "board.key", fs::perms::others_read, fs::perm_options::add);
+  try {
+    (void)read_fw_config(cfg);
+    ADD_FAILURE() << "a world-readable secret key was accepted";
+  } catch (const FileError& e) {
+    EXPECT_EQ(e.key(), "controller.controller_secret_key_file") << e.what();
+    EXPECT_EQ(e.line(), 1);
+    const std::string m = e.what();
+    EXPECT_NE(m.find((dir.path() / "board.key").string()), std::string::npos) << m;
+    EXPECT_NE(m.find("0604"), std::string::npos) << m;
+    EXPECT_NE(m.find("chmod 600"), std::string::npos) << m;
+  }
+  // The host never opens it, readable or not, there or not.
+  EXPECT_FALSE(read_fw_config_for_host(cfg).controller_secret_key.has_value());
+  const fs::path missing = dir.write("m.yaml", "controller_secret_key_file: nowhere.key\n" + kBase);
+  EXPECT_NO_THROW((void)read_fw_config_for_host(missing));
+  expect_error("controller_secret_key_file: nowhere.key\n" + kBase, 1, "controller.controller_secret_key_file",
+               "does not exist");
+  // A public key where the secret one belongs is the wrong length, named.
+  dir.write("pub.key", to_hex(k.public_key) + "\n");
+  fs::permissions(dir.path() / "pub.key", fs::perms::owner_read | fs::perms::owner_write);
+  try {
+    (void)read_fw_config(dir.write("p.yaml", "controller_secret_key_file: pub.key\n" + kBase));
+    ADD_FAILURE() << "a public key was taken for the secret one";
+  } catch (const FileError& e) {
+    EXPECT_EQ(e.key(), "controller.controller_secret_key_file") << e.what();
+    EXPECT_NE(std::string(e.what()).find("expected 128 hex characters"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("pub.key"), std::string::npos) << e.what();
+  }
 }
 
 TEST(FwConfig, SimCellByNameOrRelativePath) {
