@@ -15,9 +15,12 @@
 // with the host key (for a commit: over the bytes held) gets NO ack, only a count (forged).
 // Its upload_id and sequence are whatever its sender chose (both are visible on the wire), and
 // the host takes a REJECTED answer to them as final, so answering would let anybody end the
-// host's upload. A verified begin or commit that is refused (stale sequence, busy, a header the
-// controller cannot hold, a commit of another begin) is answered REJECTED with the reason: the
-// host must hear why. Chunks are not signed: what a bad one says never reaches an ack's reason.
+// host's upload. A verified begin or commit that is refused (busy, a header the controller
+// cannot hold, a commit of another begin) is answered REJECTED with the reason: the host must
+// hear why. A verified begin whose sequence is used up (a replay; unless it is the begin of the
+// upload in progress sent again) gets no answer either, only a count.
+// Every answer is signed with the controller's own key and bound to its request
+// (answer_signing.hpp). Chunks are not signed: what a bad one says never reaches an ack's reason.
 // An upload exists on the controller only after a begin that verifies: chunks of any other
 // upload_id are ignored (they cannot end the upload), and a chunk whose data does not match
 // its digest in the begin is refused (it cannot spoil the upload); a later good copy is taken.

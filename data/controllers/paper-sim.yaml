@@ -11,6 +11,8 @@ overrun_limit: 3              # overruns in a row -> E-stop
 lcm_url: memq://              # in-process LCM: host and controller in one program
 # No host key here: add host_public_key (64 hex chars) or host_public_key_file to accept the
 # jobs a particular host signs (common/link/signing.hpp); without one no signed job verifies.
+# No controller key either: give controller_secret_key_file (or coweld-fw --controller-secret-key
+# FILE) for the key the controller signs its answers with; coweld-fw refuses to run without one.
 job_capacity_mb: 32           # each of the two job buffers (active and staging)
 telemetry_decimation: 10      # 20 Hz telemetry
 rt: {priority: 80, cpu: -1, lock_memory: false}   # a simulation need not pin or lock

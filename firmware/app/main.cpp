@@ -1,6 +1,7 @@
 // coweld-fw: the controller firmware program.
 //
-//   coweld-fw --board sim|linux --config FILE --state-dir DIR [--host-key FILE] [--allow-non-rt] [--no-io]
+//   coweld-fw --board sim|linux --config FILE --state-dir DIR [--host-key FILE] [--controller-secret-key FILE]
+//             [--allow-non-rt] [--no-io]
 //             --state-dir keeps the last host sequence across restarts (required; --no-replay-state,
 //             memory only, is for tests)
 //             --board linux needs the config's io section (the CiA 401 I/O module) or --no-io
@@ -16,7 +17,8 @@
 //             (firmware/app/ft_check.hpp)
 //
 // Start-up: read the configuration (every error names file, line and key), load the host's
-// public key (no key, no run: unsigned jobs are never accepted), build the board, the buses,
+// public key (no key, no run: unsigned jobs are never accepted) and the controller's own secret
+// key (no key, no run: the host trusts no unsigned answer), build the board, the buses,
 // the job store and the RT core (firmware/app/fw_runtime.hpp), then on the RT thread lock memory,
 // switch to SCHED_FIFO and pin the CPU (linux board; failures are fatal unless
 // --allow-non-rt), then run: the executive on the RT thread, LCM on the comms thread.
@@ -80,8 +82,9 @@ void rt_thread_setup(void* p) {
 }
 
 void print_summary(const coweld::fw::FwConfig& c) {
-  std::printf("%s: %s, period %.4f s, %zu robots, lcm %s, host key %s\n", c.file.string().c_str(), c.name.c_str(),
-              c.period, c.robots.size(), c.lcm_url.c_str(), c.host_public_key ? "set" : "not set");
+  std::printf("%s: %s, period %.4f s, %zu robots, lcm %s, host key %s, controller key %s\n", c.file.string().c_str(),
+              c.name.c_str(), c.period, c.robots.size(), c.lcm_url.c_str(), c.host_public_key ? "set" : "not set",
+              c.controller_secret_key ? "set" : "not set");
   for (const auto& r : c.robots) {
     std::printf("  %-8s %-10s can %-9s %s%s\n", r.name.c_str(), r.model.name.c_str(), coweld::fw::to_string(r.can.kind),
                 r.can.interface.c_str(), r.ft ? "  F/T" : "");
@@ -99,6 +102,7 @@ struct Args {
   std::string config_file;
   std::string check_config;
   std::string host_key_file;
+  std::string controller_key_file;
   bool allow_non_rt = false;
   bool no_io = false;
   bool test_bus = false;
@@ -184,6 +188,9 @@ std::optional<int> parse_args(int argc, char** argv, Args& a) {
   app.add_option("--board", a.board, "sim | linux")->check(CLI::IsMember({"sim", "linux"}));
   app.add_option("--config", a.config_file, "Controller configuration file (coweld-fw/1)");
   app.add_option("--host-key", a.host_key_file, "The host's Ed25519 public key file (overrides the configuration's)");
+  app.add_option("--controller-secret-key", a.controller_key_file,
+                 "The controller's own Ed25519 secret key file, which signs its answers (overrides the "
+                 "configuration's controller_secret_key_file; mode 0600)");
   app.add_option("--state-dir", a.state_dir,
                  "Keep the last accepted host sequence number here across restarts (e.g. /var/lib/coweld)");
   app.add_flag("--no-replay-state", a.no_replay_state,
@@ -227,6 +234,13 @@ bool read_config(const Args& a, coweld::fw::FwConfig& config) {
   try {
     config = read_fw_config(a.check_config.empty() ? a.config_file : a.check_config);
     if (!a.host_key_file.empty()) config.host_public_key = read_public_key_file(a.host_key_file);
+    if (!a.controller_key_file.empty()) {
+      try {
+        config.controller_secret_key = read_secret_key_file(a.controller_key_file);
+      } catch (const std::exception& e) {
+        throw std::runtime_error(std::string("--controller-secret-key: ") + e.what());
+      }
+    }
     if (!a.lcm_url.empty()) config.lcm_url = a.lcm_url;
   } catch (const std::exception& e) {
     std::cerr << "coweld-fw: " << e.what() << "\n";
@@ -246,6 +260,13 @@ bool check_run_args(const Args& a, const coweld::fw::FwConfig& config) {
     std::cerr << "coweld-fw: " << config.file.string()
               << ": no host public key (host_public_key, host_public_key_file or --host-key): "
                  "without it no job could ever be accepted\n";
+    return false;
+  }
+  if (!config.controller_secret_key) {
+    std::cerr << "coweld-fw: " << config.file.string()
+              << ": no controller secret key (controller_secret_key_file or --controller-secret-key; coweld key gen "
+                 "--controller makes one): the controller signs every answer with it, and the host trusts no "
+                 "other\n";
     return false;
   }
   if (a.board == "linux" && !config.io && !a.no_io) {
@@ -304,6 +325,7 @@ int run_controller(const Args& a, const coweld::fw::FwConfig& config) {
     CommsOptions co;
     co.lcm_url = config.lcm_url;
     co.host_key = *config.host_public_key;
+    co.controller_key = *config.controller_secret_key;
     co.telemetry_decimation = config.telemetry_decimation;
     if (!a.state_dir.empty()) co.replay_file = std::filesystem::path(a.state_dir) / "host-sequence";
     co.no_replay_state = a.no_replay_state;

@@ -41,6 +41,9 @@ bool write_sequence(const std::filesystem::path& file, std::uint64_t last) {
 
 CommsThread::CommsThread(const CommsOptions& options, CellController& controller, JobStore& store)
     : options_(options), controller_(controller), store_(store) {
+  if (options.controller_key == SecretKey{})
+    throw std::runtime_error("no controller secret key (controller_secret_key_file, or --controller-secret-key): "
+                             "the controller's answers could not be signed, and the host trusts no other");
   lcm_ = std::make_unique<lcm::LCM>(options.lcm_url);
   if (!lcm_->good()) throw std::runtime_error("LCM: cannot open '" + options.lcm_url + "'");
   if (options.replay_file.empty() && !options.no_replay_state)
@@ -69,7 +72,9 @@ CommsThread::CommsThread(const CommsOptions& options, CellController& controller
   if (receiver_slot_ == kNoSlot) receiver_slot_ = 0;
   receiver_ = std::make_unique<JobReceiver>(store_.buffer(receiver_slot_), options.host_key, guard_);
   verifier_ = std::make_unique<CommandVerifier>(options.host_key, guard_);
-  server_ = std::make_unique<LinkServer>(*lcm_, *receiver_, *verifier_, options.link);
+  signer_ = std::make_unique<AnswerSigner>(options.controller_key, random_u64());
+  options_.controller_key = SecretKey{};  // the signer holds the one copy kept
+  server_ = std::make_unique<LinkServer>(*lcm_, *receiver_, *verifier_, *signer_, options.link);
   server_->on_accept([this](JobReceiver& r, char* why, std::size_t n) { return on_accept(r, why, n); });
   server_->on_command([this](const CommandCheck& c) { on_command(c); });
 }

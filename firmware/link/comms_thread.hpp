@@ -14,10 +14,13 @@
 //  - telemetry: every sample the RT thread produced is taken from its ring; every
 //    decimation-th is published. The RT thread never waits: a full ring drops and counts.
 //  - status: published at status_rate and whenever the state or last command changes.
+//  - every answer (acks, status, telemetry) is signed here with the controller's own key
+//    (AnswerSigner; a fresh random boot id per start), never on the RT thread.
 // Start with start() (own thread) or drive it with poll() from a loop of the caller's.
 
 #include "common/link/signing.hpp"
 #include "firmware/control/cell_controller.hpp"
+#include "firmware/link/answer_signer.hpp"
 #include "firmware/link/command_verifier.hpp"
 #include "firmware/link/job_receiver.hpp"
 #include "firmware/control/job_store.hpp"
@@ -38,6 +41,9 @@ namespace coweld::fw {
 struct CommsOptions {
   std::string lcm_url = "memq://";
   PublicKey host_key{};
+  /// The controller's own secret key: every answer is signed with it. Required (an all-zero
+  /// key is refused at construction).
+  SecretKey controller_key{};
   std::uint32_t telemetry_decimation = 10;
   double status_rate = 10.0;  // Hz
   LinkServer::Options link;   // loss injection (tests)
@@ -52,7 +58,8 @@ struct CommsOptions {
 class CommsThread {
  public:
   /// Opens LCM at the URL and the replay state; throws std::runtime_error when it cannot (no
-  /// replay_file without no_replay_state, a replay file that cannot be read or written).
+  /// controller key, no replay_file without no_replay_state, a replay file that cannot be read
+  /// or written).
   CommsThread(const CommsOptions& options, CellController& controller, JobStore& store);
   ~CommsThread();
   CommsThread(const CommsThread&) = delete;
@@ -64,6 +71,7 @@ class CommsThread {
   void poll(int timeout_ms);
 
   const LinkServer& server() const noexcept { return *server_; }
+  const AnswerSigner& signer() const noexcept { return *signer_; }
   std::uint64_t telemetry_published() const noexcept { return published_; }
   std::uint64_t loads_posted() const noexcept { return loads_; }
 
@@ -83,6 +91,7 @@ class CommsThread {
   std::uint64_t persisted_ = 0;
   std::unique_ptr<JobReceiver> receiver_;
   std::unique_ptr<CommandVerifier> verifier_;
+  std::unique_ptr<AnswerSigner> signer_;
   std::unique_ptr<LinkServer> server_;
   std::uint8_t receiver_slot_ = kNoSlot;
   ControllerStatus status_{};

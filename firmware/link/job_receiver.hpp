@@ -15,8 +15,9 @@
 // Only what verifies with the host key is answered with a refusal (link_protocol.hpp): a begin
 // or commit whose signature fails is counted (forged) and gets no ack at all, because its
 // upload_id and sequence are whatever the sender chose and the host takes a REJECTED answer
-// to them as final. A verified begin or commit that is refused (stale sequence, busy, header)
-// is answered REJECTED with the reason: the host must hear why. Nothing unverified (forged
+// to them as final. A verified begin or commit that is refused (busy, header, a commit of
+// another sequence) is answered REJECTED with the reason: the host must hear why. A verified
+// begin with a used-up sequence (kReplayed) is answered by nobody: the link server sends nothing. Nothing unverified (forged
 // messages, bad or forged chunks) changes the reason text of the upload's acks either;
 // last_problem() keeps it for diagnosis.
 //
@@ -127,8 +128,9 @@ class JobReceiver {
       : JobReceiver(buffer, host_key, guard, Options{}) {}
 
   /// Answers a begin: fills `ack` (RECEIVING / COMPLETE with this begin's sequence, or
-  /// REJECTED with the reason), except for `forged`, which leaves `ack` alone: send nothing
-  /// then. Only started / resumed change anything.
+  /// REJECTED with the reason), except for `forged`, which leaves `ack` alone. Send nothing
+  /// for `forged` nor for `replayed` (a genuine begin whose sequence is used up, and not the
+  /// upload in progress begun again: link_server.hpp). Only started / resumed change anything.
   BeginStatus on_begin(const link::BeginView& begin, UploadAck& ack) noexcept;
 
   ChunkStatus on_chunk(const link::ChunkView& chunk) noexcept;

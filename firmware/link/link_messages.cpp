@@ -76,6 +76,8 @@ void to_lcm(const ControllerStatus& s, const LinkCounters& link, coweld_lcm::sta
   out.link_replayed = i64(link.replayed);
   out.link_truncated = i64(link.truncated);
   out.link_bad_chunks = i64(link.bad_chunks);
+  out.link_foreign_chunks = i64(link.foreign_chunks);
+  out.link_digest_mismatch = i64(link.digest_mismatch);
 }
 
 void to_lcm(const TelemetrySample& s, std::int32_t decimation, coweld_lcm::telemetry_t& out) {

@@ -1,7 +1,8 @@
 #pragma once
 // ControllerStatus and TelemetrySample (controller_api.hpp) as the LCM messages the comms
 // thread publishes (common/lcm/status_t.lcm, telemetry_t.lcm). Comms thread only: filling a
-// message allocates only while its strings and arrays grow, so reuse one message object.
+// message allocates only while its strings and arrays grow, so reuse one message object. The
+// answer stamp and signature are the AnswerSigner's (answer_signer.hpp), not filled here.
 
 #include "common/link/controller_api.hpp"
 #include "firmware/link/link_counters.hpp"

@@ -2,7 +2,9 @@
 
 #include <array>
 #include <cstdio>
+#include <cstring>
 
+#include "common/link/answer_signing.hpp"
 #include "common/link/link_protocol.hpp"
 
 #include <coweld_lcm/status_t.hpp>
@@ -14,10 +16,11 @@
 namespace coweld::fw {
 
 LinkServer::LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier,
-                       Options options)
+                       AnswerSigner& signer, Options options)
     : lcm_(&lcm),
       receiver_(&receiver),
       verifier_(&verifier),
+      signer_(&signer),
       chunk_loss_(options.chunk_loss, options.loss_seed),
       ack_loss_(options.ack_loss, options.loss_seed ^ 0x5DEECE66Dull) {
   // Reserve the ack's variable parts once, so that filling it later never allocates.
@@ -37,13 +40,21 @@ LinkServer::~LinkServer() {
 
 int LinkServer::handle(int timeout_ms) { return lcm_->handleTimeout(timeout_ms); }
 
-void LinkServer::send_ack() {
+template <class M>
+void LinkServer::publish_signed(const char* channel, M& m) {
+  const std::span<const std::uint8_t> bytes = signer_->seal(m);
+  if (bytes.empty()) return;
+  lcm_->publish(channel, bytes.data(), static_cast<unsigned>(bytes.size()));
+}
+
+void LinkServer::send_ack(const Digest& request) {
   if (ack_loss_.drop()) {
     ++stats_.acks_dropped;
     return;
   }
   to_lcm(ack_, ack_msg_);
-  lcm_->publish(link::kAckChannel, &ack_msg_);
+  std::memcpy(ack_msg_.request_digest, request.data(), request.size());
+  publish_signed(link::kAckChannel, ack_msg_);
   ++stats_.acks_sent;
 }
 
@@ -57,9 +68,16 @@ void LinkServer::handle_begin(const lcm::ReceiveBuffer* rbuf, const std::string&
     return;
   }
   // A begin that does not verify gets no answer (counted by the receiver): see
-  // link_protocol.hpp, only what the host signed is answered.
-  if (receiver_->on_begin(begin, ack_) == BeginStatus::kForged) return;
-  send_ack();
+  // link_protocol.hpp, only what the host signed is answered. Nor does a genuine begin whose
+  // sequence is used up (a replay, counted): its host is long done with it, and a refusal
+  // would only tell whoever replays it that the controller is there.
+  const BeginStatus status = receiver_->on_begin(begin, ack_);
+  if (status == BeginStatus::kForged || status == BeginStatus::kReplayed) return;
+  const Digest request = link::request_digest(raw);
+  if (status == BeginStatus::kStarted || status == BeginStatus::kResumed ||
+      status == BeginStatus::kRepeated)
+    begin_request_ = request;
+  send_ack(request);
 }
 
 void LinkServer::handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -77,7 +95,7 @@ void LinkServer::handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string&
   }
   if (receiver_->on_chunk(chunk) == ChunkStatus::kCompleted) {
     receiver_->make_ack(ack_);
-    send_ack();
+    send_ack(begin_request_);  // answers no request: bound to the upload's begin
   }
 }
 
@@ -89,12 +107,14 @@ void LinkServer::handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string
     return;
   }
   const CommitView commit = to_commit_view(commit_msg_);
+  const Digest request = link::request_digest(
+      std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(rbuf->data), rbuf->data_size));
   // The host repeats a commit whose verdict ack it lost; the receiver may have been rebound
   // or released since (accept handler), so the verdict is kept here too.
   if (commit.upload_id != receiver_->upload_id() && last_verdict_.upload_id == commit.upload_id &&
       last_verdict_.state != UploadState::kIdle) {
     ack_ = last_verdict_;
-    send_ack();
+    send_ack(request);
     return;
   }
   const UploadState before = receiver_->state();
@@ -114,7 +134,7 @@ void LinkServer::handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string
     }
   }
   if (decided) last_verdict_ = ack_;
-  send_ack();
+  send_ack(request);
 }
 
 void LinkServer::handle_command(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -128,12 +148,10 @@ void LinkServer::handle_command(const lcm::ReceiveBuffer* rbuf, const std::strin
   if (command_handler_) command_handler_(check);
 }
 
-void LinkServer::publish(const coweld_lcm::status_t& status) {
-  lcm_->publish(link::kStatusChannel, &status);
-}
+void LinkServer::publish(coweld_lcm::status_t& status) { publish_signed(link::kStatusChannel, status); }
 
-void LinkServer::publish(const coweld_lcm::telemetry_t& telemetry) {
-  lcm_->publish(link::kTelemetryChannel, &telemetry);
+void LinkServer::publish(coweld_lcm::telemetry_t& telemetry) {
+  publish_signed(link::kTelemetryChannel, telemetry);
 }
 
 LinkCounters LinkServer::counters() const noexcept {

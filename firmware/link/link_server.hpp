@@ -6,6 +6,12 @@
 // callback, and publishes status and telemetry.
 // Call handle() in the comms thread's loop; the callbacks run inside it.
 //
+// Every answer (acks, status, telemetry) is signed with the controller's key by an
+// AnswerSigner (answer_signer.hpp) and published as the signed bytes. An ack carries the
+// request_digest of the begin or commit it answers (the COMPLETE notice: of its upload's
+// begin). A begin whose signature does not verify, and a genuine begin whose sequence number is
+// used up (a replay: not the upload in progress sent again), get no answer at all.
+//
 // Begins and chunks are read in place from LCM's receive buffer (link_protocol.hpp
 // decode_begin, decode_chunk), and
 // commits and commands decode into members without allocating; liblcm itself allocates when
@@ -15,6 +21,8 @@
 // dropped on purpose.
 
 #include "common/rt/loss_injector.hpp"
+#include "common/link/signing.hpp"
+#include "firmware/link/answer_signer.hpp"
 #include "firmware/link/command_verifier.hpp"
 #include "firmware/link/job_receiver.hpp"
 
@@ -62,10 +70,11 @@ class LinkServer {
   /// verdict is sent. Returning false (with a reason in why) turns it into REJECTED.
   using AcceptHandler = std::function<bool(JobReceiver&, char* why, std::size_t why_size)>;
 
-  /// Subscribes on `lcm` (which must outlive this). receiver and verifier likewise.
-  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, Options options);
-  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier)
-      : LinkServer(lcm, receiver, verifier, Options{}) {}
+  /// Subscribes on `lcm` (which must outlive this). receiver, verifier and signer likewise.
+  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, AnswerSigner& signer,
+             Options options);
+  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, AnswerSigner& signer)
+      : LinkServer(lcm, receiver, verifier, signer, Options{}) {}
   ~LinkServer();
   LinkServer(const LinkServer&) = delete;
   LinkServer& operator=(const LinkServer&) = delete;
@@ -78,8 +87,9 @@ class LinkServer {
   /// lcm.handleTimeout(timeout_ms): >0 a message was handled, 0 timeout, <0 error.
   int handle(int timeout_ms);
 
-  void publish(const coweld_lcm::status_t& status);
-  void publish(const coweld_lcm::telemetry_t& telemetry);
+  /// Stamped, signed (AnswerSigner::seal) and published.
+  void publish(coweld_lcm::status_t& status);
+  void publish(coweld_lcm::telemetry_t& telemetry);
 
   /// Receiver's + verifier's counters + messages that did not decode here.
   [[nodiscard]] LinkCounters counters() const noexcept;
@@ -90,11 +100,16 @@ class LinkServer {
   void handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_command(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void send_ack();
+  /// ack_ as a signed job_ack_t answering the request whose request_digest is `request`.
+  void send_ack(const Digest& request);
+  /// Publishes the signed bytes of `m` on `channel`.
+  template <class M>
+  void publish_signed(const char* channel, M& m);
 
   lcm::LCM* lcm_;
   JobReceiver* receiver_;
   CommandVerifier* verifier_;
+  AnswerSigner* signer_;
   LossInjector chunk_loss_;
   LossInjector ack_loss_;
   lcm::Subscription* subs_[4] = {nullptr, nullptr, nullptr, nullptr};
@@ -104,6 +119,7 @@ class LinkServer {
   coweld_lcm::command_t command_msg_{};
   coweld_lcm::job_ack_t ack_msg_{};
   UploadAck ack_{};
+  Digest begin_request_{};    // request_digest of the begin of the upload being received
   UploadAck last_verdict_{};  // of the last decided upload, for commits repeated after a rebind
   LinkCounters decode_counters_;
   Stats stats_;

@@ -48,9 +48,37 @@ std::unique_ptr<lcm::LCM> open_lcm(const std::string& url) {
 
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-std::optional<coweld_lcm::status_t> wait_status(lcm::LCM& l, double seconds) {
-  link::StatusListener listener(l);
-  return listener.wait(seconds);
+/// The controller's public key every answer must verify with (--controller-key), read from
+/// `file`; a UsageError naming the flag when none is given.
+PublicKey controller_key(const std::string& file, const std::string& command) {
+  if (file.empty()) {
+    throw UsageError(command + " needs the controller's public key: --controller-key FILE (the .pub of `coweld key gen "
+                     "--controller`, whose .key the controller holds as controller_secret_key_file): without it "
+                     "anybody on the link could answer for the controller");
+  }
+  return read_public_key_file(file);
+}
+
+/// "; ignored 2 forged and 1 replayed answers" when the listener or uploader ignored any.
+std::string ignored_text(std::uint64_t forged, std::uint64_t stale) {
+  if (forged == 0 && stale == 0) return "";
+  return "; ignored " + std::to_string(forged) + " forged and " + std::to_string(stale) +
+         " replayed or stale answer(s) that did not come from the controller's key";
+}
+
+struct StatusWait {
+  std::optional<coweld_lcm::status_t> status;
+  std::uint64_t forged = 0;
+  std::uint64_t stale = 0;
+};
+
+StatusWait wait_status(lcm::LCM& l, const PublicKey& key, double seconds) {
+  link::StatusListener listener(l, key);
+  StatusWait w;
+  w.status = listener.wait(seconds);
+  w.forged = listener.forged();
+  w.stale = listener.stale();
+  return w;
 }
 
 /// "bus 1 error active, bus 2 bus off" (bus n = the n-th robot of the controller's configuration).
@@ -91,6 +119,12 @@ nlohmann::json status_json(const coweld_lcm::status_t& s) {
           {"link_forged", s.link_forged},
           {"link_replayed", s.link_replayed},
           {"link_truncated", s.link_truncated},
+          {"link_bad_chunks", s.link_bad_chunks},
+          {"link_foreign_chunks", s.link_foreign_chunks},
+          {"link_digest_mismatch", s.link_digest_mismatch},
+          {"boot_id", s.boot_id},
+          {"answer_sequence", s.answer_sequence},
+          {"controller_unix_time_ns", s.unix_time_ns},
           {"can", can_json(s)}};
 }
 
@@ -99,11 +133,15 @@ void print_status(const coweld_lcm::status_t& s) {
   if (s.fault_kind != 0) std::cout << " (" << s.fault_text << ")";
   std::cout << ", job " << fixed(s.job_time, 2) << " / " << fixed(s.job_duration, 2) << " s, cycle " << s.cycle
             << ", latency p99 " << fixed(s.latency_p99_ns * 1e-3, 1) << " us, overruns " << s.overruns
-            << ", telemetry dropped " << s.telemetry_dropped << ", link rejected "
-            << s.link_unsigned + s.link_forged + s.link_replayed + s.link_truncated;
+            << ", telemetry dropped " << s.telemetry_dropped;
   if (s.bus_count > 0)
     std::cout << "; CAN " << can_text(s) << ", bus-offs " << s.bus_offs << ", error frames " << s.bus_errors;
-  std::cout << "\n";
+  // What the controller refused on the link: messages that did not verify with the host key,
+  // replays (used sequence numbers), unsigned commands, undecodable messages, chunks of no
+  // begun upload, chunks refused (of them: not matching their digest).
+  std::cout << "\n  link refused: forged " << s.link_forged << ", replayed " << s.link_replayed << ", unsigned "
+            << s.link_unsigned << ", undecodable " << s.link_truncated << ", foreign chunks " << s.link_foreign_chunks
+            << ", bad chunks " << s.link_bad_chunks << " (digest mismatch " << s.link_digest_mismatch << ")\n";
 }
 
 volatile std::sig_atomic_t g_interrupted = 0;
@@ -113,6 +151,7 @@ extern "C" void on_interrupt(int) { g_interrupted = 1; }
 struct KeyOpts {
   std::string out = "host";
   bool force = false;
+  bool controller = false;
 };
 
 void key_gen(const KeyOpts& o) {
@@ -124,14 +163,21 @@ void key_gen(const KeyOpts& o) {
   const KeyPair k = generate_key_pair();
   write_secret_key_file(sec, k.secret_key);
   write_public_key_file(pub, k.public_key);
-  std::cout << "wrote " << sec.string() << " (secret, mode 0600: keep it on the host) and " << pub.string()
-            << " (install it on the controller: host_public_key_file)\n";
+  if (o.controller) {
+    std::cout << "wrote " << sec.string() << " (the controller's secret, mode 0600: install it on the controller, "
+              << "controller_secret_key_file, tools/flash --controller-key; then delete this copy) and "
+              << pub.string() << " (keep it on the host: --controller-key)\n";
+  } else {
+    std::cout << "wrote " << sec.string() << " (secret, mode 0600: keep it on the host) and " << pub.string()
+              << " (install it on the controller: host_public_key_file)\n";
+  }
 }
 
 // ---- upload ----
 struct UploadOpts {
   std::string job;
   std::string key;
+  std::string controller_key;
   std::string url = kDefaultUrl;
   std::size_t chunk_size = 64u * 1024u;
   double timeout = 2.0;
@@ -140,6 +186,7 @@ struct UploadOpts {
 };
 
 int upload(const UploadOpts& o) {
+  const PublicKey ck = controller_key(o.controller_key, "upload");
   const std::vector<std::uint8_t> bytes = read_binary_file(o.job, kJobMaxFileSize, "job file");
   JobView view;
   const JobResult check = view.open(bytes);
@@ -155,22 +202,24 @@ int upload(const UploadOpts& o) {
     uo.resume = true;
   }
   uo.progress = [&](const link::UploadProgress&) {};
-  link::JobUploader up(*l, sk, uo);
+  link::JobUploader up(*l, sk, ck, uo);
   const link::UploadResult r = up.upload(bytes, seq.next());
   if (o.json) {
     std::cout << nlohmann::json{{"accepted", r.accepted()},  {"reason", r.reason},         {"upload_id", r.upload_id},
                                 {"bytes", r.bytes},          {"chunks", r.chunk_count},     {"resends", r.resends},
-                                {"rounds", r.rounds},        {"seconds", r.seconds},        {"sequence", r.sequence}}
+                                {"rounds", r.rounds},        {"seconds", r.seconds},        {"sequence", r.sequence},
+                                {"answers_forged", r.answers_forged}, {"answers_stale", r.answers_stale}}
                      .dump()
               << "\n";
   } else if (r.accepted()) {
     std::cout << "accepted: " << r.bytes << " bytes in " << r.chunk_count << " chunks (" << r.resends << " resent), "
-              << fixed(r.seconds, 3) << " s; the controller loads it (state JobLoaded) unless it is busy\n";
+              << fixed(r.seconds, 3) << " s; the controller loads it (state JobLoaded) unless it is busy"
+              << ignored_text(r.answers_forged, r.answers_stale) << "\n";
   } else {
     // The uploader's reason names --resume itself when the controller lost the upload.
     std::cout << (r.outcome == link::UploadOutcome::kRejected ? "rejected: " : "no answer: ") << r.reason;
     if (r.reason.find("--resume") == std::string::npos) std::cout << " (resume with --resume " << r.upload_id << ")";
-    std::cout << "\n";
+    std::cout << ignored_text(r.answers_forged, r.answers_stale) << "\n";
   }
   return r.accepted() ? 0 : 1;
 }
@@ -178,11 +227,17 @@ int upload(const UploadOpts& o) {
 // ---- commands ----
 struct CommandOpts {
   std::string key;
+  std::string controller_key;
   std::string url = kDefaultUrl;
   bool wait = false;
 };
 
 int command(CommandKind kind, const CommandOpts& o) {
+  // Stop and E-stop never wait for a key; every other command, and any --wait (it shows an
+  // answer), needs the controller's key pinned.
+  const bool always = kind == CommandKind::kStop || kind == CommandKind::kEstop;
+  std::optional<PublicKey> ck;
+  if (!always || o.wait) ck = controller_key(o.controller_key, coweld::to_string(kind) + std::string(o.wait ? " --wait" : ""));
   std::optional<SecretKey> sk;
   std::uint64_t sequence = 0;
   if (!o.key.empty()) {
@@ -197,9 +252,11 @@ int command(CommandKind kind, const CommandOpts& o) {
   std::cout << "sent " << coweld::to_string(kind) << (sk ? " (signed, sequence " + std::to_string(sequence) + ")" : " (unsigned)")
             << "\n";
   if (o.wait) {
-    const auto s = wait_status(*l, 2.0);
-    if (!s) throw std::runtime_error("no status from the controller within 2 s");
-    print_status(*s);
+    const StatusWait w = wait_status(*l, *ck, 2.0);
+    if (!w.status)
+      throw std::runtime_error("no status from the controller within 2 s" + ignored_text(w.forged, w.stale));
+    print_status(*w.status);
+    if (w.forged + w.stale > 0) std::cout << ignored_text(w.forged, w.stale).substr(2) << "\n";
   }
   return 0;
 }
@@ -207,26 +264,35 @@ int command(CommandKind kind, const CommandOpts& o) {
 // ---- status / monitor / log ----
 struct ListenOpts {
   std::string url = kDefaultUrl;
+  std::string controller_key;
   bool json = false;
   double seconds = 2.0;
   std::string file;
 };
 
 int status(const ListenOpts& o) {
+  const PublicKey ck = controller_key(o.controller_key, "status");
   auto l = open_lcm(o.url);
-  const auto s = wait_status(*l, o.seconds);
-  if (!s) throw std::runtime_error("no status from the controller within " + fixed(o.seconds, 1) + " s on " + o.url);
+  const StatusWait w = wait_status(*l, ck, o.seconds);
+  if (!w.status)
+    throw std::runtime_error("no status from the controller within " + fixed(o.seconds, 1) + " s on " + o.url +
+                             ignored_text(w.forged, w.stale));
   if (o.json) {
-    std::cout << status_json(*s).dump() << "\n";
+    nlohmann::json j = status_json(*w.status);
+    j["answers_forged"] = w.forged;
+    j["answers_stale"] = w.stale;
+    std::cout << j.dump() << "\n";
   } else {
-    print_status(*s);
+    print_status(*w.status);
+    if (w.forged + w.stale > 0) std::cout << ignored_text(w.forged, w.stale).substr(2) << "\n";
   }
   return 0;
 }
 
 int monitor(const ListenOpts& o) {
+  const PublicKey ck = controller_key(o.controller_key, "monitor");
   auto l = open_lcm(o.url);
-  const link::StatusListener m(*l, true);
+  const link::StatusListener m(*l, ck, true);
   std::signal(SIGINT, on_interrupt);
   const auto t0 = Clock::now();
   auto next = Clock::now();
@@ -237,6 +303,7 @@ int monitor(const ListenOpts& o) {
     std::cout << "\x1b[2J\x1b[H" << "coweld monitor  " << o.url << "  (Ctrl-C to quit)\n\n";
     if (m.status()) print_status(*m.status());
     else std::cout << "no status yet\n";
+    if (m.forged() + m.stale() > 0) std::cout << ignored_text(m.forged(), m.stale()).substr(2) << "\n";
     if (m.telemetry()) {
       const auto& t = *m.telemetry();
       std::cout << "\n robot   |internal error| N   |wrench f| N    max|q_cmd - q| rad\n";
@@ -328,11 +395,14 @@ int run_demo(const DemoOpts& o) {
 }  // namespace
 
 void add_link_commands(CLI::App& app) {
-  auto* key = app.add_subcommand("key", "Host signing keys (Ed25519)");
+  auto* key = app.add_subcommand("key", "Signing keys (Ed25519): the host's and the controller's");
   auto* gen = key->add_subcommand("gen", "Make a key pair: PREFIX.key (secret, 0600) and PREFIX.pub");
   auto ko = std::make_shared<KeyOpts>();
   gen->add_option("--out", ko->out, "File prefix")->capture_default_str();
   gen->add_flag("--force", ko->force, "Replace an existing key pair");
+  gen->add_flag("--controller", ko->controller,
+                "The controller's key pair (it signs its answers): PREFIX.key goes to the controller "
+                "(controller_secret_key_file), PREFIX.pub stays here (--controller-key)");
   gen->callback([ko] { key_gen(*ko); });
   key->require_subcommand(1);
 
@@ -340,6 +410,8 @@ void add_link_commands(CLI::App& app) {
   auto uo = std::make_shared<UploadOpts>();
   up->add_option("job", uo->job, "Job file")->required();
   up->add_option("--key", uo->key, "Host secret key file")->required();
+  up->add_option("--controller-key", uo->controller_key,
+                 "The controller's public key file: every answer must verify with it (required)");
   up->add_option("--lcm-url", uo->url, "LCM URL")->capture_default_str();
   up->add_option("--chunk-size", uo->chunk_size, "Bytes per chunk (<= 262144)")->capture_default_str();
   up->add_option("--timeout", uo->timeout, "Seconds to wait for each acknowledgement")->capture_default_str();
@@ -356,6 +428,8 @@ void add_link_commands(CLI::App& app) {
     auto* c = app.add_subcommand(name, std::string("Send the ") + name + " command (signed; stop and estop also unsigned)");
     auto co = std::make_shared<CommandOpts>();
     c->add_option("--key", co->key, "Host secret key file");
+    c->add_option("--controller-key", co->controller_key,
+                  "The controller's public key file (required, but for stop and estop without --wait)");
     c->add_option("--lcm-url", co->url, "LCM URL")->capture_default_str();
     c->add_flag("--wait", co->wait, "Print the controller's status afterwards");
     const CommandKind k = kind;
@@ -365,6 +439,8 @@ void add_link_commands(CLI::App& app) {
   auto* st = app.add_subcommand("status", "Print the controller's status");
   auto so = std::make_shared<ListenOpts>();
   st->add_option("--lcm-url", so->url, "LCM URL")->capture_default_str();
+  st->add_option("--controller-key", so->controller_key,
+                 "The controller's public key file: only a status that verifies with it is shown (required)");
   st->add_option("--wait", so->seconds, "Seconds to wait for a status")->capture_default_str();
   st->add_flag("--json", so->json, "Machine-readable status");
   st->callback([so] { status(*so); });
@@ -373,6 +449,8 @@ void add_link_commands(CLI::App& app) {
   auto mo = std::make_shared<ListenOpts>();
   mo->seconds = 0.0;
   mon->add_option("--lcm-url", mo->url, "LCM URL")->capture_default_str();
+  mon->add_option("--controller-key", mo->controller_key,
+                  "The controller's public key file: only answers that verify with it are shown (required)");
   mon->add_option("--duration", mo->seconds, "Seconds (0 = until Ctrl-C)")->capture_default_str();
   mon->callback([mo] { monitor(*mo); });
 

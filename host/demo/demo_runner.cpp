@@ -71,9 +71,11 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
            << job.samples.size() * job.header.period << " s of motion), job " << bytes.size() / 1024 << " KiB, in "
            << std::setprecision(2) << res.plan_seconds << " s" << std::endl;
 
-  // 2. The controller on the simulated board, holding a fresh host key's public half.
+  // 2. The controller on the simulated board, holding a fresh host key's public half and a
+  //    fresh controller key of its own (the host pins its public half).
   init_sodium();
   const KeyPair keys = generate_key_pair();
+  const KeyPair controller_keys = generate_key_pair();  // the controller signs its answers with it
   fw::FwConfig config = fw::read_fw_config(o.controller_config.empty() ? data_dir() / "controllers" / "paper-sim.yaml"
                                                                         : std::filesystem::path(o.controller_config));
   config.host_public_key = keys.public_key;
@@ -85,6 +87,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   fw::CommsOptions co;
   co.lcm_url = res.lcm_url;
   co.host_key = keys.public_key;
+  co.controller_key = controller_keys.secret_key;
   co.telemetry_decimation = o.telemetry_decimation;
   // The demo's key pair is made for this run and dies with it: no signed message of it can
   // outlive the controller, so there is nothing for a replay state to remember.
@@ -102,7 +105,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   write_job_file(o.out / "job.job", job);  // the job that ran, for `coweld report`/`calibrate`
   res.log = o.out / "run.lcmlog";
   link::LogRecorder recorder(host, res.log);
-  const link::StatusListener watch(host);
+  const link::StatusListener watch(host, controller_keys.public_key);
   const auto t_run = Clock::now();
   auto wait_for = [&](auto done, double seconds, const char* what) {
     const auto t0 = Clock::now();
@@ -117,7 +120,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   std::uint64_t seq = 0;
   link::UploadOptions uo;
   uo.chunk_size = 64u * 1024u;  // fits a stock socket buffer; the link retries what is lost
-  link::JobUploader uploader(host, keys.secret_key, uo);
+  link::JobUploader uploader(host, keys.secret_key, controller_keys.public_key, uo);
   res.upload = uploader.upload(bytes, ++seq);
   if (!res.upload.accepted()) throw std::runtime_error("demo: upload not accepted: " + res.upload.reason);
   progress << "demo: uploaded " << res.upload.bytes << " bytes in " << res.upload.chunk_count << " chunks ("

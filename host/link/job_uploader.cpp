@@ -1,5 +1,6 @@
 #include "host/link/job_uploader.hpp"
 
+#include "common/link/answer_signing.hpp"
 #include "common/rt/crc32.hpp"
 #include "host/link/lcm_decode.hpp"
 #include "host/link/signed_messages.hpp"
@@ -26,8 +27,9 @@ const char* to_string(UploadOutcome o) noexcept {
   return "?";
 }
 
-JobUploader::JobUploader(lcm::LCM& lcm, const SecretKey& key, UploadOptions options)
-    : lcm_(&lcm), key_(key), options_(std::move(options)) {
+JobUploader::JobUploader(lcm::LCM& lcm, const SecretKey& key, const PublicKey& controller_key,
+                         UploadOptions options)
+    : lcm_(&lcm), key_(key), controller_key_(controller_key), options_(std::move(options)) {
   if (options_.chunk_size == 0 || options_.chunk_size > kMaxChunkSize)
     throw std::invalid_argument("upload: chunk size " + std::to_string(options_.chunk_size) +
                                 " outside 1.." + std::to_string(kMaxChunkSize));
@@ -42,14 +44,38 @@ JobUploader::~JobUploader() {
 }
 
 void JobUploader::handle_ack(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  if (waiting_for_ == 0) return;
+  // The controller's signature first: nothing that does not verify is even decoded.
+  const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data), rbuf->data_size);
+  if (!verify_answer(raw, controller_key_)) {
+    ++answers_forged_;
+    return;
+  }
   coweld_lcm::job_ack_t ack;
   if (!decode_message(rbuf->data, rbuf->data_size, ack)) return;
-  if (waiting_for_ == 0 || static_cast<std::uint64_t>(ack.upload_id) != waiting_for_) return;
+  if (static_cast<std::uint64_t>(ack.upload_id) != waiting_for_) return;  // another upload's
   if (ack_loss_.drop()) return;
+  const auto names = [&ack](const Digest& d) {
+    return std::equal(d.begin(), d.end(), std::begin(ack.request_digest));
+  };
+  // The COMPLETE notice (sequence 0) only informs, and only about this begin's upload.
+  if (ack.sequence == 0) {
+    if (!names(begin_request_)) {
+      ++answers_stale_;
+      return;
+    }
+    ++acks_received_;
+    ack_received_ = static_cast<std::size_t>(std::max(ack.received, 0));
+    return;
+  }
+  // An answer ends the wait only when it answers the request awaited: a genuine ack of another
+  // begin or commit (replayed, or late) says nothing about this one.
+  if (static_cast<std::uint64_t>(ack.sequence) != waiting_sequence_ || !names(awaited_request_)) {
+    ++answers_stale_;
+    return;
+  }
   ++acks_received_;
   ack_received_ = static_cast<std::size_t>(std::max(ack.received, 0));
-  // Only the answer to our commit ends a wait; the COMPLETE notice (sequence 0) only informs.
-  if (static_cast<std::uint64_t>(ack.sequence) != waiting_sequence_) return;
   answered_ = true;
   ack_state_ = ack.state;
   ack_count_ = static_cast<std::size_t>(std::max(ack.count, 0));
@@ -69,7 +95,7 @@ struct JobUploader::Upload {
   std::vector<std::uint32_t> crcs;  // per chunk
   LossInjector chunk_loss;
   std::vector<std::uint8_t> wire;  // a chunk's encoding, reused
-  const coweld_lcm::job_commit_t& commit;
+  const std::vector<std::uint8_t>& commit_wire;  // the signed commit, encoded
   UploadResult& r;
 };
 
@@ -108,6 +134,7 @@ void JobUploader::wait_answer() {
 bool JobUploader::begin_upload(Upload& u, const std::vector<std::uint8_t>& begin_wire) {
   UploadResult& r = u.r;
   const std::size_t count = u.count;
+  awaited_request_ = begin_request_;
   for (int k = 0; k < options_.max_rounds; ++k) {
     publish(kBeginChannel, begin_wire.data(), begin_wire.size());
     ++r.begins_sent;
@@ -129,7 +156,10 @@ bool JobUploader::begin_upload(Upload& u, const std::vector<std::uint8_t>& begin
   r.reason = "no answer to the begin within " + std::to_string(options_.ack_timeout.count()) +
              " ms (" + std::to_string(r.begins_sent) +
              " sent): no controller there, or it does not verify the begin's signature "
-             "(does its host public key match this secret key?)";
+             "(does its host public key match this secret key?), or the begin's sequence number " +
+             std::to_string(r.sequence) +
+             " is used up there (a replay, not answered: is this key's .seq file older than the "
+             "controller's state? coweld status shows the replays it counted)";
   return false;
 }
 
@@ -168,6 +198,7 @@ bool JobUploader::send_rounds(Upload& u) {
       options_.window == 0 ? count
                            : std::max<std::size_t>(1, (options_.window + chunk_size - 1) / chunk_size);
 
+  awaited_request_ = request_digest(u.commit_wire);
   int idle_rounds = 0;
   std::size_t last_received = 0;
   std::uint32_t high_water = next_new;  // chunks sent once so far
@@ -176,7 +207,7 @@ bool JobUploader::send_rounds(Upload& u) {
     for (std::uint32_t i : resend) send_chunk(u, i);
     for (std::size_t k = 0; k < window_chunks && next_new < count; ++k) send_chunk(u, next_new++);
     resend.clear();
-    lcm_->publish(kCommitChannel, &u.commit);
+    publish(kCommitChannel, u.commit_wire.data(), u.commit_wire.size());
     ++r.commits_sent;
     wait_answer();
 
@@ -262,18 +293,25 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
   const coweld_lcm::job_commit_t commit = make_commit(job, r.upload_id, sequence, key_);
   r.crc32 = static_cast<std::uint32_t>(commit.crc32);
 
+  std::vector<std::uint8_t> commit_wire(static_cast<std::size_t>(commit.getEncodedSize()));
+  if (commit.encode(commit_wire.data(), 0, static_cast<int>(commit_wire.size())) !=
+      static_cast<int>(commit_wire.size()))
+    throw std::runtime_error("upload: cannot encode the commit");
   Upload u{job, chunk_size, count, chunk_crcs(job, chunk_size, count),
-           LossInjector(options_.chunk_loss, options_.loss_seed), {}, commit, r};
+           LossInjector(options_.chunk_loss, options_.loss_seed), {}, commit_wire, r};
   ack_loss_ = LossInjector(options_.ack_loss, options_.loss_seed ^ kAckLossSalt);
   waiting_for_ = r.upload_id;
   waiting_sequence_ = sequence;
   acks_received_ = 0;
   ack_received_ = 0;
+  answers_forged_ = 0;
+  answers_stale_ = 0;
 
   std::vector<std::uint8_t> begin_wire(static_cast<std::size_t>(begin.getEncodedSize()));
   if (begin.encode(begin_wire.data(), 0, static_cast<int>(begin_wire.size())) !=
       static_cast<int>(begin_wire.size()))
     throw std::runtime_error("upload: cannot encode the begin");
+  begin_request_ = request_digest(begin_wire);
   // A refused or unanswered begin decides the upload; otherwise the rounds do, or run out.
   const bool decided = !begin_upload(u, begin_wire) || send_rounds(u);
   if (!decided && r.reason.empty()) r.reason = "no verdict";
@@ -281,6 +319,8 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
   waiting_for_ = 0;
   r.resends = r.chunks_sent > count ? r.chunks_sent - count : 0;
   r.acks_received = acks_received_;
+  r.answers_forged = answers_forged_;
+  r.answers_stale = answers_stale_;
   r.chunks_dropped = u.chunk_loss.dropped();
   r.acks_dropped = ack_loss_.dropped();
   r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();

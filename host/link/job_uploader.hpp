@@ -2,7 +2,8 @@
 // Host: uploads a job file to the controller over LCM (common/link/link_protocol.hpp) and returns
 // its verdict. First the signed begin (header, sequence, a digest of every chunk), sent again
 // every ack_timeout until the controller answers it (at most max_rounds times); a begin it
-// refuses (replay, busy, size) ends the upload as rejected with its reason. Then
+// refuses (busy, size) ends the upload as rejected with its reason; a replayed one (a used-up
+// sequence) is not answered, so it ends as no_answer. Then
 // rounds: each sends the chunks the controller reported missing plus at most `window` bytes of
 // chunks not sent yet, then the signed commit, and waits for the answer: the chunks it still
 // misses (next round), or its verdict. The commit doubles as the poll, and because the
@@ -17,6 +18,14 @@
 // (another key) gets no answer at all, so that ends as no_answer too.
 //
 // The begin and the commit carry the same sequence number (the one given to upload()).
+//
+// Only the controller's answers count: every ack must verify with the controller's public key
+// the host pins (common/link/answer_signing.hpp) and name the request it answers
+// (request_digest of the begin while the begin is awaited, of the commit in the rounds; the
+// COMPLETE notice: of the begin). An ack that does not verify (forged, unsigned, damaged) is
+// counted in answers_forged, one of this upload that answers another request (a replayed or
+// late genuine ack) in answers_stale, and neither ends a wait, decides the upload or makes the
+// host give up: the upload goes on against the real controller.
 //
 // lcm::LCM is used directly: upload() calls lcm.handleTimeout() while it waits, so with
 // memq:// the controller's handlers on the same instance run inside it (one-process tests).
@@ -91,6 +100,8 @@ struct UploadResult {
   std::size_t acks_received = 0;   // acks of this upload, after injected loss
   std::size_t chunks_dropped = 0;  // injected
   std::size_t acks_dropped = 0;    // injected
+  std::size_t answers_forged = 0;  // acks that did not verify with the controller key: ignored
+  std::size_t answers_stale = 0;   // genuine acks of this upload answering another request: ignored
   int rounds = 0;                  // all rounds (window rounds included)
   double seconds = 0.0;            // wall time of upload()
 
@@ -99,10 +110,14 @@ struct UploadResult {
 
 class JobUploader {
  public:
-  /// Subscribes to the ack channel on `lcm` (which must outlive this). Throws
-  /// std::invalid_argument on a bad chunk size, std::runtime_error if lcm is not good().
-  JobUploader(lcm::LCM& lcm, const SecretKey& key, UploadOptions options);
-  JobUploader(lcm::LCM& lcm, const SecretKey& key) : JobUploader(lcm, key, UploadOptions{}) {}
+  /// Subscribes to the ack channel on `lcm` (which must outlive this). `key`: the host's
+  /// secret key (signs begins and commits); `controller_key`: the controller's public key
+  /// (every ack must verify with it). Throws std::invalid_argument on a bad chunk size,
+  /// std::runtime_error if lcm is not good().
+  JobUploader(lcm::LCM& lcm, const SecretKey& key, const PublicKey& controller_key,
+              UploadOptions options);
+  JobUploader(lcm::LCM& lcm, const SecretKey& key, const PublicKey& controller_key)
+      : JobUploader(lcm, key, controller_key, UploadOptions{}) {}
   ~JobUploader();
   JobUploader(const JobUploader&) = delete;
   JobUploader& operator=(const JobUploader&) = delete;
@@ -137,12 +152,17 @@ class JobUploader {
 
   lcm::LCM* lcm_;
   SecretKey key_{};
+  PublicKey controller_key_{};
   UploadOptions options_;
   lcm::Subscription* sub_ = nullptr;
 
   // The ack of the current upload that the wait loop is looking for.
   std::uint64_t waiting_for_ = 0;
   std::uint64_t waiting_sequence_ = 0;
+  Digest begin_request_{};     // request_digest of this upload's begin
+  Digest awaited_request_{};   // of the request whose answer ends the wait (begin, then commit)
+  std::size_t answers_forged_ = 0;
+  std::size_t answers_stale_ = 0;
   bool answered_ = false;
   std::int8_t ack_state_ = 0;
   std::size_t ack_received_ = 0;

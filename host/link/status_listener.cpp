@@ -1,5 +1,6 @@
 #include "host/link/status_listener.hpp"
 
+#include "common/link/answer_signing.hpp"
 #include "common/link/link_protocol.hpp"
 #include "host/link/lcm_decode.hpp"
 
@@ -7,24 +8,36 @@
 
 #include <algorithm>
 #include <chrono>
+#include <span>
 #include <stdexcept>
 #include <utility>
 
 namespace coweld::link {
-namespace {
 
-/// The message in `rbuf` into `into`, when it decodes (decode_message).
 template <class T>
-bool decode_into(const lcm::ReceiveBuffer* rbuf, std::optional<T>& into) {
+bool StatusListener::take(const lcm::ReceiveBuffer* rbuf, AnswerFreshness& freshness, std::optional<T>& into) {
+  const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data), rbuf->data_size);
+  if (!verify_answer(raw, controller_key_)) {
+    ++forged_;
+    return false;
+  }
   T m;
-  if (!decode_message(rbuf->data, rbuf->data_size, m)) return false;
+  if (!decode_message(rbuf->data, rbuf->data_size, m)) {
+    ++undecodable_;
+    return false;
+  }
+  const AnswerStamp stamp{static_cast<std::uint64_t>(m.boot_id), static_cast<std::uint64_t>(m.answer_sequence),
+                          m.unix_time_ns};
+  if (!freshness.accept(stamp)) {
+    ++stale_;
+    return false;
+  }
   into = std::move(m);
   return true;
 }
 
-}  // namespace
-
-StatusListener::StatusListener(lcm::LCM& lcm, bool telemetry) : lcm_(&lcm) {
+StatusListener::StatusListener(lcm::LCM& lcm, const PublicKey& controller_key, bool telemetry)
+    : lcm_(&lcm), controller_key_(controller_key) {
   status_sub_ = lcm_->subscribe(kStatusChannel, &StatusListener::on_status, this);
   if (status_sub_ == nullptr) throw std::runtime_error("cannot subscribe to the status channel");
   if (telemetry) {
@@ -39,15 +52,11 @@ StatusListener::~StatusListener() {
 }
 
 void StatusListener::on_status(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-  if (decode_into(rbuf, status_)) {
-    ++statuses_;
-  } else {
-    ++undecodable_;
-  }
+  if (take(rbuf, status_freshness_, status_)) ++statuses_;
 }
 
 void StatusListener::on_telemetry(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-  if (!decode_into(rbuf, telemetry_)) ++undecodable_;
+  (void)take(rbuf, telemetry_freshness_, telemetry_);
 }
 
 std::optional<coweld_lcm::status_t> StatusListener::wait(double seconds) {

@@ -1,8 +1,13 @@
 #pragma once
 // Host: the controller's status (and, when asked, its telemetry) as it arrives on an LCM
-// instance, for `coweld status`, `monitor`, `--wait` and the demo. Subscribed raw and decoded
-// with decode_message (lcm_decode.hpp): a message that does not decode is counted and
-// dropped, so one malformed or forged message cannot end the program.
+// instance, for `coweld status`, `monitor`, `--wait` and the demo. Subscribed raw: a message
+// must first verify with the controller's public key (common/link/answer_signing.hpp), then
+// decode (decode_message, lcm_decode.hpp), then be newer than the last one taken on its
+// channel (answer_freshness.hpp). What fails is counted and dropped: a forged, unsigned or
+// replayed status never shows, and one malformed message cannot end the program.
+
+#include "common/link/signing.hpp"
+#include "host/link/answer_freshness.hpp"
 
 #include <coweld_lcm/status_t.hpp>
 #include <coweld_lcm/telemetry_t.hpp>
@@ -22,17 +27,22 @@ namespace coweld::link {
 class StatusListener {
  public:
   /// Subscribes to the status channel (and the telemetry channel when `telemetry`); `lcm`
-  /// must outlive this.
-  explicit StatusListener(lcm::LCM& lcm, bool telemetry = false);
+  /// must outlive this. `controller_key`: the controller's public key every answer must
+  /// verify with.
+  StatusListener(lcm::LCM& lcm, const PublicKey& controller_key, bool telemetry = false);
   ~StatusListener();
   StatusListener(const StatusListener&) = delete;
   StatusListener& operator=(const StatusListener&) = delete;
 
-  /// The last status / telemetry that decoded (none yet: empty).
+  /// The last status / telemetry taken (none yet: empty).
   const std::optional<coweld_lcm::status_t>& status() const noexcept { return status_; }
   const std::optional<coweld_lcm::telemetry_t>& telemetry() const noexcept { return telemetry_; }
-  /// Messages on these channels that did not decode.
+  /// Messages on these channels that verified but did not decode.
   std::uint64_t undecodable() const noexcept { return undecodable_; }
+  /// Messages that did not verify with the controller key (forged, unsigned, damaged).
+  std::uint64_t forged() const noexcept { return forged_; }
+  /// Genuine messages not newer than the last one taken (replayed, or out of order).
+  std::uint64_t stale() const noexcept { return stale_; }
 
   /// Handles LCM until a status arrives (one newer than any before this call) or `seconds`
   /// pass; the status, or none.
@@ -41,14 +51,22 @@ class StatusListener {
  private:
   void on_status(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void on_telemetry(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  /// Verified, decoded and fresh: into `into`.
+  template <class T>
+  bool take(const lcm::ReceiveBuffer* rbuf, AnswerFreshness& freshness, std::optional<T>& into);
 
   lcm::LCM* lcm_;
+  PublicKey controller_key_{};
   lcm::Subscription* status_sub_ = nullptr;
   lcm::Subscription* telemetry_sub_ = nullptr;
   std::optional<coweld_lcm::status_t> status_;
   std::optional<coweld_lcm::telemetry_t> telemetry_;
+  AnswerFreshness status_freshness_;
+  AnswerFreshness telemetry_freshness_;
   std::uint64_t statuses_ = 0;
   std::uint64_t undecodable_ = 0;
+  std::uint64_t forged_ = 0;
+  std::uint64_t stale_ = 0;
 };
 
 }  // namespace coweld::link

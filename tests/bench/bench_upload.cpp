@@ -15,6 +15,7 @@
 #include "common/rt/crc32.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
+#include "firmware/link/answer_signer.hpp"
 #include "firmware/link/command_verifier.hpp"
 #include "firmware/link/job_receiver.hpp"
 #include "firmware/link/link_server.hpp"
@@ -214,7 +215,9 @@ int main(int argc, char** argv) {
   std::vector<std::uint8_t> buffer(32u << 20);  // fw_config's default job_capacity
   fw::JobReceiver rx(buffer, key.public_key, guard);
   fw::CommandVerifier verifier(key.public_key, guard);
-  fw::LinkServer server(controller, rx, verifier);
+  const KeyPair controller_key = generate_key_pair();  // the controller signs its acks with it
+  fw::AnswerSigner signer(controller_key.secret_key, random_u64());
+  fw::LinkServer server(controller, rx, verifier, signer);
 
   std::vector<double> times;
   bool all_ok = true;
@@ -226,7 +229,7 @@ int main(int argc, char** argv) {
     o.chunk_loss = loss;
     o.loss_seed = 1000 + static_cast<std::uint64_t>(run);
     o.ack_timeout = std::chrono::milliseconds(1000);
-    link::JobUploader up(host, key.secret_key, o);
+    link::JobUploader up(host, key.secret_key, controller_key.public_key, o);
     // The controller's comms thread runs only during the upload, so that the buffer can be
     // checked and cleared between runs without racing it.
     rx.release();

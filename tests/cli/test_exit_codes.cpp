@@ -30,12 +30,13 @@ TEST(ExitCodes, OneBadJobFileIsExitOneFromEveryCommandThatReadsIt) {
   const std::string bad = dir.write("bad.job", "this is not a job file\n").string();
   const std::string key = dir.path().string() + "/host";
   ASSERT_EQ(run("key gen --out " + key).exit_code, 0);
+  ASSERT_EQ(run("key gen --controller --out " + key + "-board").exit_code, 0);
   const std::string commands[] = {
       "job info " + bad,
       "job dump " + bad + " --csv " + dir.path().string() + "/x.csv",
       "sim " + bad,
       "check " + bad + " --cell paper",
-      "upload " + bad + " --key " + key + ".key --lcm-url memq://",
+      "upload " + bad + " --key " + key + ".key --controller-key " + key + "-board.pub --lcm-url memq://",
   };
   for (const std::string& c : commands) {
     const ShellRun r = run(c);
@@ -49,13 +50,15 @@ TEST(ExitCodes, EndlessAndNonRegularFilesAreRefusedAtOnce) {
   const std::string d = dir.path().string();
   const std::string key = d + "/host";
   ASSERT_EQ(run("key gen --out " + key).exit_code, 0);
+  ASSERT_EQ(run("key gen --controller --out " + key + "-board").exit_code, 0);
+  const std::string board = " --controller-key " + key + "-board.pub";
   // Readers that choose by extension get /dev/zero under a name of theirs.
   for (const char* name : {"zero.job", "zero.xyz", "zero.yaml"})
     std::filesystem::create_symlink("/dev/zero", dir.path() / name);
   const std::string commands[] = {
       "job info /dev/zero",
       "job info " + d + "/zero.job",
-      "upload /dev/zero --key " + key + ".key --lcm-url memq://",
+      "upload /dev/zero --key " + key + ".key" + board + " --lcm-url memq://",
       "busload --config /dev/zero",
       "plan " + d + "/zero.yaml -q --no-check -o " + d + "/x.job",
       "map paper -o " + d + "/x.bt --cloud " + d + "/zero.xyz --origin 0,0,1",
@@ -72,7 +75,7 @@ TEST(ExitCodes, EndlessAndNonRegularFilesAreRefusedAtOnce) {
   { std::ofstream(big, std::ios::binary) << ""; }
   std::filesystem::resize_file(big, std::uintmax_t{3} << 30);
   const auto t0 = std::chrono::steady_clock::now();
-  const ShellRun up = run("upload " + big.string() + " --key " + key + ".key --lcm-url memq://");
+  const ShellRun up = run("upload " + big.string() + " --key " + key + ".key" + board + " --lcm-url memq://");
   EXPECT_EQ(up.exit_code, 1) << up.out;
   EXPECT_TRUE(has(up.out, "above the limit")) << up.out;
   EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(2));
@@ -87,6 +90,30 @@ TEST(ExitCodes, AWrongCommandLineIsExitTwo) {
   EXPECT_EQ(run("sim x.job --no-such-option").exit_code, 2);
   EXPECT_EQ(run("check x.job --cell paper --every 0").exit_code, 2);
   EXPECT_EQ(run("start --lcm-url memq://").exit_code, 2);  // unsigned start
+}
+
+// Issue 18 item 4: the host trusts only answers signed with the controller's key, so whatever
+// reads an answer needs it pinned (--controller-key), named when missing; stop and estop go
+// out without it (stopping never waits for a key) unless --wait asks for an answer.
+TEST(ExitCodes, CommandsThatReadAnswersNeedTheControllerKey) {
+  TempDir dir("coweld-exit");
+  const std::string key = dir.path().string() + "/host";
+  ASSERT_EQ(run("key gen --out " + key).exit_code, 0);
+  const std::string commands[] = {"upload x.job --key " + key + ".key --lcm-url memq://",
+                                  "start --key " + key + ".key --lcm-url memq://", "status --lcm-url memq://",
+                                  "monitor --lcm-url memq:// --duration 0.1", "stop --wait --lcm-url memq://"};
+  for (const std::string& c : commands) {
+    const ShellRun r = run(c);
+    EXPECT_EQ(r.exit_code, 2) << c << "\n" << r.out;
+    EXPECT_TRUE(has(r.out, "--controller-key")) << c << "\n" << r.out;
+  }
+  const ShellRun stop = run("stop --lcm-url memq://");
+  EXPECT_EQ(stop.exit_code, 0) << stop.out;
+  EXPECT_TRUE(has(stop.out, "sent stop (unsigned)")) << stop.out;
+  // A key file that is not there is an input file: exit 1, named.
+  const ShellRun missing = run("status --controller-key " + key + "-none.pub --lcm-url memq://");
+  EXPECT_EQ(missing.exit_code, 1) << missing.out;
+  EXPECT_TRUE(has(missing.out, key + "-none.pub")) << missing.out;
 }
 
 }  // namespace

@@ -2,7 +2,11 @@
 // decoders throw on a negative length (an ack's missing_count = -1, a status's string length),
 // and LCM's C dispatch cannot carry an exception: `coweld upload` aborted on a 60-byte ack,
 // `coweld status` and `monitor` died with "basic_string::_M_replace". Every host handler now
-// decodes with link::decode_message, which refuses such bytes, and carries on.
+// decodes with link::decode_message, which refuses such bytes, and carries on. Answers are
+// verified with the controller's key before they are decoded (answer_signing.hpp), so the
+// malformed messages here are signed with it: what a faulty controller (or its stolen key)
+// could send still cannot end the host.
+#include "common/link/answer_signing.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
 #include "host/link/job_uploader.hpp"
@@ -29,6 +33,18 @@ template <class T>
 Bytes encode(const T& m) {
   Bytes b(static_cast<std::size_t>(m.getEncodedSize()));
   EXPECT_EQ(m.encode(b.data(), 0, static_cast<int>(b.size())), static_cast<int>(b.size()));
+  return b;
+}
+
+/// The controller's key pair for these tests.
+const KeyPair& controller() {
+  static const KeyPair k = generate_key_pair();
+  return k;
+}
+
+/// `b` signed as the controller signs an answer.
+Bytes signed_answer(Bytes b) {
+  EXPECT_TRUE(sign_answer(b, controller().secret_key));
   return b;
 }
 
@@ -98,8 +114,9 @@ TEST(MalformedAnswers, UploaderCarriesOnPastAnAckThatDoesNotDecode) {
   o.upload_id = 42;
   o.max_rounds = 2;
   o.ack_timeout = std::chrono::milliseconds(20);
-  JobUploader uploader(lcm, generate_key_pair().secret_key, o);
-  const Bytes bad = ack_with_negative_missing_count(42);
+  JobUploader uploader(lcm, generate_key_pair().secret_key, controller().public_key, o);
+  const Bytes bad = signed_answer(ack_with_negative_missing_count(42));
+  ASSERT_TRUE(verify_answer(bad, controller().public_key));
   for (int i = 0; i < 3; ++i) ASSERT_EQ(lcm.publish(kAckChannel, bad.data(), static_cast<unsigned>(bad.size())), 0);
   const Bytes job(1000, 0x11);
   const UploadResult r = uploader.upload(job, 1);
@@ -110,23 +127,26 @@ TEST(MalformedAnswers, UploaderCarriesOnPastAnAckThatDoesNotDecode) {
 TEST(MalformedAnswers, StatusListenerCountsTheBadStatusAndTakesTheNextGoodOne) {
   lcm::LCM lcm("memq://");
   ASSERT_TRUE(lcm.good());
-  StatusListener listener(lcm, true);
-  const Bytes bad = status_with_negative_text_length();
+  StatusListener listener(lcm, controller().public_key, true);
+  const Bytes bad = signed_answer(status_with_negative_text_length());
   ASSERT_EQ(lcm.publish(kStatusChannel, bad.data(), static_cast<unsigned>(bad.size())), 0);
   coweld_lcm::status_t good{};
   good.state_name = "Idle";
   good.fault_text = "";
   good.state = 1;
-  const Bytes g = encode(good);
+  const Bytes g = signed_answer(encode(good));
   ASSERT_EQ(lcm.publish(kStatusChannel, g.data(), static_cast<unsigned>(g.size())), 0);
-  const Bytes garbage(60, 0xff);
+  const Bytes garbage = signed_answer(Bytes(100, 0xff));
   ASSERT_EQ(lcm.publish(kTelemetryChannel, garbage.data(), static_cast<unsigned>(garbage.size())), 0);
+  const Bytes short_garbage(60, 0xff);  // too short to carry a signature: forged, not undecodable
+  ASSERT_EQ(lcm.publish(kTelemetryChannel, short_garbage.data(), static_cast<unsigned>(short_garbage.size())), 0);
   const auto s = listener.wait(1.0);
   ASSERT_TRUE(s.has_value());
   EXPECT_EQ(s->state_name, "Idle");
   EXPECT_EQ(listener.undecodable(), 1u);
   EXPECT_FALSE(listener.wait(0.05).has_value());  // the garbage telemetry: counted, never taken
   EXPECT_EQ(listener.undecodable(), 2u);
+  EXPECT_EQ(listener.forged(), 1u);
   EXPECT_FALSE(listener.telemetry().has_value());
 }
 

@@ -4,9 +4,13 @@
 // attacker on the link sending chunks of other uploads and forged chunks with correct CRCs,
 // an interrupted upload resumed, a second upload while an accepted job is held, commands, the
 // status and telemetry messages, and one upload over udpm inside a private network namespace.
+// The controller's answers are signed with its own key: forged, unsigned and replayed acks and
+// statuses on the link neither decide nor end an upload, nor show as the controller's status.
 #include "common/rt/crc32.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
+#include "common/link/answer_signing.hpp"
+#include "firmware/link/answer_signer.hpp"
 #include "firmware/link/command_verifier.hpp"
 #include "firmware/link/job_receiver.hpp"
 #include "firmware/link/link_messages.hpp"
@@ -14,11 +18,13 @@
 #include "host/link/command_sender.hpp"
 #include "host/link/job_uploader.hpp"
 #include "host/link/signed_messages.hpp"
+#include "host/link/status_listener.hpp"
 #include "support/link_test_job.hpp"
 
 #include <coweld_lcm/job_ack_t.hpp>
 #include <coweld_lcm/job_begin_t.hpp>
 #include <coweld_lcm/job_chunk_t.hpp>
+#include <coweld_lcm/job_commit_t.hpp>
 #include <coweld_lcm/status_t.hpp>
 #include <coweld_lcm/telemetry_t.hpp>
 #include <gtest/gtest.h>
@@ -45,6 +51,12 @@ using Bytes = std::vector<std::uint8_t>;
 using namespace std::chrono_literals;
 
 const KeyPair& host_key() {
+  static const KeyPair k = generate_key_pair();
+  return k;
+}
+
+// The controller's own key pair: it signs the answers, the host pins the public half.
+const KeyPair& controller_key() {
   static const KeyPair k = generate_key_pair();
   return k;
 }
@@ -96,6 +108,60 @@ class BeginWatcher {
   std::function<void(const link::BeginView&)> on_;
   lcm::Subscription* sub_ = nullptr;
 };
+
+// Somebody else on the link who watches a channel: `on` gets the raw bytes of every message on
+// it, for as long as the watcher lives. Made before the controller's server, it hears a request
+// first, so whatever it publishes then reaches the host ahead of the controller's answer.
+class ChannelWatcher {
+ public:
+  ChannelWatcher(lcm::LCM& lcm, const char* channel, std::function<void(std::span<const std::uint8_t>)> on)
+      : lcm_(lcm), on_(std::move(on)) {
+    sub_ = lcm_.subscribe(channel, &ChannelWatcher::handle, this);
+  }
+  ~ChannelWatcher() { lcm_.unsubscribe(sub_); }
+  ChannelWatcher(const ChannelWatcher&) = delete;
+  ChannelWatcher& operator=(const ChannelWatcher&) = delete;
+
+ private:
+  void handle(const lcm::ReceiveBuffer* rb, const std::string&) {
+    on_({static_cast<const std::uint8_t*>(rb->data), rb->data_size});
+  }
+  lcm::LCM& lcm_;
+  std::function<void(std::span<const std::uint8_t>)> on_;
+  lcm::Subscription* sub_ = nullptr;
+};
+
+// An ack in its wire form; signed with `key` (another one than the controller's) when given,
+// else left with the zero signature of an unsigned one.
+template <class M>
+Bytes encoded_answer(const M& m, const SecretKey* key) {
+  Bytes b(static_cast<std::size_t>(m.getEncodedSize()));
+  EXPECT_EQ(m.encode(b.data(), 0, static_cast<int>(b.size())), static_cast<int>(b.size()));
+  if (key != nullptr) {
+    EXPECT_TRUE(link::sign_answer(b, *key));
+  }
+  return b;
+}
+
+// What a forger answers to a begin or commit it sees: `state` for its upload_id and sequence,
+// every chunk held, request_digest the real request's (it is on the wire for all to hash).
+coweld_lcm::job_ack_t forged_ack(std::uint64_t upload_id, std::uint64_t sequence, std::int32_t count,
+                                 std::int8_t state, std::span<const std::uint8_t> request) {
+  coweld_lcm::job_ack_t a{};
+  a.upload_id = static_cast<std::int64_t>(upload_id);
+  a.sequence = static_cast<std::int64_t>(sequence);
+  a.state = state;
+  a.received = count;
+  a.count = count;
+  a.missing_total = 0;
+  a.missing_count = 0;
+  a.reason = state == coweld_lcm::job_ack_t::REJECTED ? "forged: give up" : "";
+  const Digest d = link::request_digest(request);
+  std::memcpy(a.request_digest, d.data(), d.size());
+  a.boot_id = 1;
+  a.answer_sequence = 1;
+  return a;
+}
 
 // ------------------------------------------------------------------------------------------
 // Chunk codec
@@ -237,6 +303,7 @@ struct Memq : ::testing::Test {
   Bytes buffer = Bytes(1 << 20);
   fw::JobReceiver rx{buffer, host_key().public_key, guard};
   fw::CommandVerifier verifier{host_key().public_key, guard};
+  fw::AnswerSigner signer{controller_key().secret_key, 0xB007};
 
   link::UploadOptions small_chunks() {
     link::UploadOptions o;
@@ -251,14 +318,14 @@ struct Memq : ::testing::Test {
 
 TEST_F(Memq, UploadIsAcceptedAndBytesAreIdentical) {
   ASSERT_TRUE(lcm.good());
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   int accepted_calls = 0;
   server.on_accept([&](fw::JobReceiver& r, char*, std::size_t) {
     ++accepted_calls;
     EXPECT_TRUE(r.job().valid());
     return true;
   });
-  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   EXPECT_TRUE(r.accepted()) << r.reason;
   EXPECT_EQ(r.rounds, 1);
@@ -277,14 +344,14 @@ TEST_F(Memq, LostChunksAndAcksOnBothEndsStillComplete) {
   so.chunk_loss = 0.15;
   so.ack_loss = 0.3;
   so.loss_seed = 11;
-  fw::LinkServer server(lcm, rx, verifier, so);
+  fw::LinkServer server(lcm, rx, verifier, signer, so);
   link::UploadOptions o = small_chunks();
   o.chunk_loss = 0.15;
   o.ack_loss = 0.3;
   o.loss_seed = 5;
   o.max_rounds = 40;
   o.ack_timeout = 100ms;
-  link::JobUploader up(lcm, host_key().secret_key, o);
+  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, o);
   const link::UploadResult r = up.upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << r.reason << " after " << r.rounds << " rounds";
   EXPECT_TRUE(holds(job_bytes(), buffer));
@@ -306,11 +373,11 @@ TEST_F(Memq, LostChunksAndAcksOnBothEndsStillComplete) {
 TEST_F(Memq, EveryAckLostGivesNoAnswerAndNoChunkIsSent) {
   fw::LinkServer::Options so;
   so.ack_loss = 1.0;
-  fw::LinkServer server(lcm, rx, verifier, so);
+  fw::LinkServer server(lcm, rx, verifier, signer, so);
   link::UploadOptions o = small_chunks();
   o.max_rounds = 3;
   o.ack_timeout = 50ms;
-  link::JobUploader up(lcm, host_key().secret_key, o);
+  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, o);
   const link::UploadResult r = up.upload(job_bytes(), 1);
   EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer);
   EXPECT_NE(r.reason.find("begin"), std::string::npos) << r.reason;
@@ -330,7 +397,7 @@ TEST_F(Memq, EveryAckLostGivesNoAnswerAndNoChunkIsSent) {
 // ones. Before the begin existed, the first foreign chunk dropped the upload and the forged
 // ones spoiled it.
 TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   std::vector<Bytes> fakes;
   Bytes wire;
   std::size_t foreign_sent = 0, forged_sent = 0;
@@ -360,7 +427,7 @@ TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
       ++forged_sent;
     }
   });
-  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << r.reason;
   EXPECT_TRUE(holds(job_bytes(), buffer));
@@ -373,7 +440,7 @@ TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
 }
 
 TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   const KeyPair stranger = generate_key_pair();
   std::uint64_t accepted_id = 0;
   {
@@ -381,7 +448,7 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
     link::UploadOptions o = small_chunks();
     o.max_rounds = 2;
     o.ack_timeout = 50ms;
-    link::JobUploader up(lcm, stranger.secret_key, o);
+    link::JobUploader up(lcm, stranger.secret_key, controller_key().public_key, o);
     const link::UploadResult r = up.upload(job_bytes(), 5);
     EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer);
     EXPECT_NE(r.reason.find("signature"), std::string::npos) << r.reason;
@@ -392,19 +459,27 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
     EXPECT_EQ(server.stats().acks_sent, 0u);
   }
   {
-    link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+    link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
     const link::UploadResult a = up.upload(job_bytes(), 5);
     EXPECT_TRUE(a.accepted()) << a.reason;
     accepted_id = a.upload_id;
     rx.release();
-    const link::UploadResult r = up.upload(job_bytes(), 5);  // same sequence again
-    EXPECT_EQ(r.outcome, link::UploadOutcome::kRejected);
-    EXPECT_NE(r.reason.find("replay"), std::string::npos) << r.reason;
-    EXPECT_EQ(r.chunks_sent, 0u) << "a refused begin ends the upload before any chunk";
+    const std::uint64_t acks_before = server.stats().acks_sent;
+    link::UploadOptions o = small_chunks();
+    o.max_rounds = 2;
+    o.ack_timeout = 50ms;
+    const link::UploadResult r =
+        link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 5);  // same sequence again
+    // A used-up sequence is not answered (a replay gets nothing, not even a refusal); the
+    // host's reason names the possibility.
+    EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer);
+    EXPECT_NE(r.reason.find("used up"), std::string::npos) << r.reason;
+    EXPECT_EQ(r.chunks_sent, 0u) << "an unanswered begin ends the upload before any chunk";
+    EXPECT_EQ(server.stats().acks_sent, acks_before);
     EXPECT_EQ(rx.state(), fw::UploadState::kIdle);
   }
   EXPECT_EQ(server.counters().forged, 2u);
-  EXPECT_EQ(server.counters().replayed, 1u);
+  EXPECT_EQ(server.counters().replayed, 2u);  // the begin, twice
 
   std::vector<fw::CommandCheck> got;
   server.on_command([&](const fw::CommandCheck& c) { got.push_back(c); });
@@ -433,14 +508,14 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
   const fw::LinkCounters c = server.counters();
   EXPECT_EQ(c.unsigned_messages, 2u);
   EXPECT_EQ(c.forged, 3u);  // two begins, one command
-  EXPECT_EQ(c.replayed, 2u);
+  EXPECT_EQ(c.replayed, 3u);  // the begin twice, one command
 }
 
 // The begin's upload_id and sequence are on the wire: an attacker who copies them into a begin
 // signed with its own key used to get a REJECTED answer to them, which ended the host's upload
 // while the controller went on receiving it.
 TEST_F(Memq, AForgedBeginWithTheRealIdAndSequenceDoesNotStopTheUpload) {
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   const KeyPair stranger = generate_key_pair();
   std::size_t forged_sent = 0;
   const BeginWatcher attacker(lcm, [&](const link::BeginView& b) {
@@ -453,7 +528,7 @@ TEST_F(Memq, AForgedBeginWithTheRealIdAndSequenceDoesNotStopTheUpload) {
     lcm.publish(link::kBeginChannel, &forged);
     ++forged_sent;
   });
-  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
   EXPECT_EQ(forged_sent, 1u);
@@ -465,7 +540,7 @@ TEST_F(Memq, AForgedBeginWithTheRealIdAndSequenceDoesNotStopTheUpload) {
 // begin sends a commit with its id and sequence signed with its own key, ahead of the host's.
 // Answered REJECTED, it used to end the upload.
 TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   const Bytes& job = job_bytes();
   const std::uint64_t id = 0xD00D;
   const auto first = link::make_begin(job, id, 4096, 1, host_key().secret_key);
@@ -485,7 +560,7 @@ TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
   link::UploadOptions o = small_chunks();
   o.upload_id = id;
   o.resume = true;
-  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, o).upload(job, 2);
+  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(job, 2);
   ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
   EXPECT_EQ(forged_sent, 1u);
   EXPECT_EQ(r.chunks_sent, 0u) << "every chunk was held: the begin is answered COMPLETE";
@@ -496,7 +571,7 @@ TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
 // The controller's side of both, seen on the ack channel: a forged begin and a forged commit
 // (the real id and sequence) get no ack at all, genuine ones do.
 TEST_F(Memq, ForgedBeginsAndCommitsAreNotAnswered) {
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   AckListener acks;
   lcm.subscribe(link::kAckChannel, &AckListener::on, &acks);
   const KeyPair stranger = generate_key_pair();
@@ -541,7 +616,7 @@ TEST_F(Memq, ForgedBeginsAndCommitsAreNotAnswered) {
 // took the upload's sequence, so beginning again with it could only be refused as a replay:
 // the uploader stops and says how to go on, and that works.
 TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   link::UploadOptions o = small_chunks();
   o.window = 10 * 4096;  // several rounds
   o.upload_id = 0xAB12;
@@ -549,7 +624,7 @@ TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
   o.progress = [&](const link::UploadProgress&) {
     if (++rounds_seen == 1) rx.release();
   };
-  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, o)
+  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o)
                                    .upload(job_bytes(), 1);
   EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer) << r.reason;
   EXPECT_NE(r.reason.find("no longer holds upload"), std::string::npos) << r.reason;
@@ -561,7 +636,7 @@ TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
   // What the reason says: run again, resuming (a fresh sequence number).
   o.resume = true;
   o.progress = nullptr;
-  const link::UploadResult again = link::JobUploader(lcm, host_key().secret_key, o)
+  const link::UploadResult again = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o)
                                        .upload(job_bytes(), 2);
   ASSERT_TRUE(again.accepted()) << again.reason;
   EXPECT_TRUE(holds(job_bytes(), buffer));
@@ -584,16 +659,199 @@ TEST_F(Memq, ANoUploadAnswerIsNotTheBeginsAnswer) {
     a.missing_count = 0;
     a.reason = "no upload";
     lcm.publish(link::kAckChannel, &a);
-    server.emplace(lcm, rx, verifier);  // hears from the next message on
+    server.emplace(lcm, rx, verifier, signer);  // hears from the next message on
   });
-  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, small_chunks()).upload(job_bytes(), 1);
+  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << r.reason;
   EXPECT_EQ(r.begins_sent, 2u);
   EXPECT_TRUE(holds(job_bytes(), buffer));
 }
 
+// Issue 18 item 4: the controller's answers were not signed, so anybody on the link could
+// answer for it. A forger who sees the begin and the commit answers each, ahead of the
+// controller, with REJECTED, ACCEPTED and "no upload" for their id and sequence and the real
+// request's digest, unsigned and signed with a key of its own. None of it decides or ends the
+// upload (a forged REJECTED used to end it, a forged ACCEPTED to decide it); each is counted.
+TEST_F(Memq, ForgedAcksNeitherDecideNorEndTheUpload) {
+  const KeyPair stranger = generate_key_pair();
+  const auto count = static_cast<std::int32_t>((job_bytes().size() + 4095) / 4096);
+  std::size_t forged_sent = 0;
+  const auto forge = [&](std::span<const std::uint8_t> request, std::uint64_t id, std::uint64_t seq) {
+    for (const std::int8_t state : {coweld_lcm::job_ack_t::REJECTED, coweld_lcm::job_ack_t::ACCEPTED}) {
+      for (const SecretKey* key : {static_cast<const SecretKey*>(nullptr), &stranger.secret_key}) {
+        const Bytes b = encoded_answer(forged_ack(id, seq, count, state, request), key);
+        lcm.publish(link::kAckChannel, b.data(), static_cast<unsigned>(b.size()));
+        ++forged_sent;
+      }
+    }
+    const Bytes gone = encoded_answer(forged_ack(id, seq, 0, coweld_lcm::job_ack_t::RECEIVING, request), nullptr);
+    lcm.publish(link::kAckChannel, gone.data(), static_cast<unsigned>(gone.size()));
+    ++forged_sent;
+  };
+  const ChannelWatcher on_begin(lcm, link::kBeginChannel, [&](std::span<const std::uint8_t> raw) {
+    link::BeginView b;
+    if (link::decode_begin(raw, b) == link::DecodeStatus::kOk) forge(raw, b.upload_id, b.sequence);
+  });
+  const ChannelWatcher on_commit(lcm, link::kCommitChannel, [&](std::span<const std::uint8_t> raw) {
+    coweld_lcm::job_commit_t c;
+    if (c.decode(raw.data(), 0, static_cast<int>(raw.size())) == static_cast<int>(raw.size()))
+      forge(raw, static_cast<std::uint64_t>(c.upload_id), static_cast<std::uint64_t>(c.sequence));
+  });
+  fw::LinkServer server(lcm, rx, verifier, signer);  // after the forger: it answers first
+  const link::UploadResult r =
+      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
+  ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
+  EXPECT_TRUE(holds(job_bytes(), buffer));
+  EXPECT_EQ(r.rounds, 1);
+  EXPECT_EQ(r.begins_sent, 1u);
+  EXPECT_GT(r.answers_forged, 0u);
+  EXPECT_EQ(r.answers_forged, forged_sent) << "every forged ack is counted";
+  EXPECT_EQ(r.answers_stale, 0u);
+}
+
+// The issue's case: no controller at all, and a forger answering the begin and the commit with
+// ACCEPTED. `coweld upload` used to print "accepted: true" and exit 0.
+TEST_F(Memq, ForgedAcceptedAcksWithNoControllerAreNoAnswer) {
+  const KeyPair stranger = generate_key_pair();
+  const auto count = static_cast<std::int32_t>((job_bytes().size() + 4095) / 4096);
+  const auto accept = [&](std::span<const std::uint8_t> request, std::uint64_t id, std::uint64_t seq) {
+    for (const SecretKey* key : {static_cast<const SecretKey*>(nullptr), &stranger.secret_key}) {
+      const Bytes b = encoded_answer(forged_ack(id, seq, count, coweld_lcm::job_ack_t::ACCEPTED, request), key);
+      lcm.publish(link::kAckChannel, b.data(), static_cast<unsigned>(b.size()));
+    }
+  };
+  const ChannelWatcher on_begin(lcm, link::kBeginChannel, [&](std::span<const std::uint8_t> raw) {
+    link::BeginView b;
+    if (link::decode_begin(raw, b) == link::DecodeStatus::kOk) accept(raw, b.upload_id, b.sequence);
+  });
+  const ChannelWatcher on_commit(lcm, link::kCommitChannel, [&](std::span<const std::uint8_t> raw) {
+    coweld_lcm::job_commit_t c;
+    if (c.decode(raw.data(), 0, static_cast<int>(raw.size())) == static_cast<int>(raw.size()))
+      accept(raw, static_cast<std::uint64_t>(c.upload_id), static_cast<std::uint64_t>(c.sequence));
+  });
+  link::UploadOptions o = small_chunks();
+  o.max_rounds = 3;
+  o.ack_timeout = 50ms;
+  const link::UploadResult r =
+      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 1);
+  EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer) << r.reason;
+  EXPECT_FALSE(r.accepted());
+  EXPECT_EQ(r.begins_sent, 3u);
+  EXPECT_EQ(r.chunks_sent, 0u) << "a forged answer to the begin sends no chunk";
+  EXPECT_EQ(r.answers_forged, 6u);  // two per begin
+}
+
+// Genuine acks of an earlier upload of the same id (a resumed upload's, say), captured and
+// sent again ahead of the controller's answers to the next upload: they verify, but answer
+// other requests (another sequence, another begin's digest), so they are counted, not taken.
+TEST_F(Memq, ReplayedGenuineAcksOfAnEarlierUploadAreIgnored) {
+  std::vector<Bytes> captured;
+  bool replaying = false;
+  std::size_t replayed = 0;
+  const auto replay = [&](std::span<const std::uint8_t>) {
+    if (!replaying) return;
+    for (const Bytes& b : captured) {
+      lcm.publish(link::kAckChannel, b.data(), static_cast<unsigned>(b.size()));
+      ++replayed;
+    }
+  };
+  const ChannelWatcher recorder(lcm, link::kAckChannel, [&](std::span<const std::uint8_t> raw) {
+    if (!replaying) captured.emplace_back(raw.begin(), raw.end());
+  });
+  const ChannelWatcher on_begin(lcm, link::kBeginChannel, replay);
+  const ChannelWatcher on_commit(lcm, link::kCommitChannel, replay);
+  fw::LinkServer server(lcm, rx, verifier, signer);
+  link::UploadOptions o = small_chunks();
+  o.upload_id = 0xFEED;
+  const link::UploadResult first =
+      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 1);
+  ASSERT_TRUE(first.accepted()) << first.reason;
+  ASSERT_EQ(captured.size(), 3u);  // the begin's answer, the COMPLETE notice, ACCEPTED
+  for (const Bytes& b : captured) EXPECT_TRUE(link::verify_answer(b, controller_key().public_key));
+  rx.release();
+
+  replaying = true;
+  const Bytes second = test::make_link_test_job_bytes(150'000, 3);
+  const link::UploadResult r =
+      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(second, 2);
+  ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
+  EXPECT_TRUE(holds(second, buffer));
+  EXPECT_GT(replayed, 0u);
+  EXPECT_EQ(r.answers_stale, replayed) << "every replayed ack is counted";
+  EXPECT_EQ(r.answers_forged, 0u);
+}
+
+// Item 2: a genuine begin replayed after its upload was released (its sequence is used up)
+// gets no answer at all, only a count; it used to be answered REJECTED ("replay: ...").
+TEST_F(Memq, AReplayedGenuineBeginAfterAReleaseIsNotAnswered) {
+  Bytes begin_wire;
+  const ChannelWatcher tap(lcm, link::kBeginChannel, [&](std::span<const std::uint8_t> raw) {
+    if (begin_wire.empty()) begin_wire.assign(raw.begin(), raw.end());
+  });
+  fw::LinkServer server(lcm, rx, verifier, signer);
+  const link::UploadResult r =
+      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
+  ASSERT_TRUE(r.accepted()) << r.reason;
+  ASSERT_FALSE(begin_wire.empty());
+  rx.release();
+  AckListener acks;
+  lcm.subscribe(link::kAckChannel, &AckListener::on, &acks);
+  const std::uint64_t sent = server.stats().acks_sent;
+  const std::uint64_t replays = server.counters().replayed;
+  lcm.publish(link::kBeginChannel, begin_wire.data(), static_cast<unsigned>(begin_wire.size()));
+  while (lcm.handleTimeout(0) > 0) {
+  }
+  EXPECT_EQ(server.stats().begins, 2u);
+  EXPECT_EQ(acks.acks.size(), 0u) << "a replayed begin must not be answered";
+  EXPECT_EQ(server.stats().acks_sent, sent);
+  EXPECT_EQ(server.counters().replayed, replays + 1);
+  EXPECT_EQ(rx.state(), fw::UploadState::kIdle);
+}
+
+// The status a host shows is the controller's: an unsigned one, one signed with another key
+// (both claiming a newer stamp) and a genuine older one sent again are counted and dropped.
+TEST_F(Memq, ForgedUnsignedAndReplayedStatusesAreNotShown) {
+  Bytes first;
+  const ChannelWatcher tap(lcm, link::kStatusChannel, [&](std::span<const std::uint8_t> raw) {
+    if (first.empty()) first.assign(raw.begin(), raw.end());
+  });
+  fw::LinkServer server(lcm, rx, verifier, signer);
+  link::StatusListener listener(lcm, controller_key().public_key);
+  const auto pump = [&] {
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  };
+  coweld_lcm::status_t s{};
+  s.state_name = "Idle";
+  server.publish(s);
+  pump();
+  ASSERT_TRUE(listener.status().has_value());
+  EXPECT_EQ(listener.status()->state_name, "Idle");
+  s.state_name = "Weld";
+  server.publish(s);
+  pump();
+  EXPECT_EQ(listener.status()->state_name, "Weld");
+  EXPECT_EQ(static_cast<std::uint64_t>(listener.status()->boot_id), signer.boot_id());
+  EXPECT_EQ(listener.status()->answer_sequence, 2);
+
+  const KeyPair stranger = generate_key_pair();
+  coweld_lcm::status_t f = s;
+  f.state_name = "Done";
+  f.answer_sequence = 1000;
+  const Bytes unsigned_status = encoded_answer(f, nullptr);
+  const Bytes stranger_status = encoded_answer(f, &stranger.secret_key);
+  lcm.publish(link::kStatusChannel, unsigned_status.data(), static_cast<unsigned>(unsigned_status.size()));
+  lcm.publish(link::kStatusChannel, stranger_status.data(), static_cast<unsigned>(stranger_status.size()));
+  lcm.publish(link::kStatusChannel, first.data(), static_cast<unsigned>(first.size()));  // genuine "Idle", older
+  EXPECT_FALSE(listener.wait(0.1).has_value()) << "none of them is a status of the controller's";
+  EXPECT_EQ(listener.status()->state_name, "Weld");
+  EXPECT_EQ(listener.forged(), 2u);
+  EXPECT_EQ(listener.stale(), 1u);
+  EXPECT_TRUE(link::verify_answer(first, controller_key().public_key));
+}
+
 TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   const Bytes& job = job_bytes();
   link::ChunkView c;
   c.upload_id = 1;
@@ -631,7 +889,7 @@ TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
 }
 
 TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   // A host that died half way: its begin (sequence 1) and every other chunk.
   const Bytes& job = job_bytes();
   const std::uint64_t id = 0xC0FFEE;
@@ -649,7 +907,7 @@ TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
   link::UploadOptions o = small_chunks();
   o.upload_id = id;
   o.resume = true;
-  const link::UploadResult second = link::JobUploader(lcm, host_key().secret_key, o)
+  const link::UploadResult second = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o)
                                         .upload(job, 2);
   ASSERT_TRUE(second.accepted()) << second.reason;
   EXPECT_EQ(second.chunks_sent, missing);
@@ -662,13 +920,13 @@ TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
 TEST_F(Memq, SecondUploadGoesToTheOtherBufferAndLeavesTheAcceptedJobAlone) {
   Bytes buffer2(1 << 20);
   fw::JobReceiver rx2(buffer2, host_key().public_key, guard);
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   // What the comms thread would do: once a job is staged, receive into the other buffer.
   server.on_accept([&](fw::JobReceiver& r, char*, std::size_t) {
     server.set_receiver(&r == &rx ? rx2 : rx);
     return true;
   });
-  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult a = up.upload(job_bytes(), 1);
   ASSERT_TRUE(a.accepted()) << a.reason;
   const Bytes second = test::make_link_test_job_bytes(150'000, 3);
@@ -713,6 +971,8 @@ TEST(LinkMessages, StatusAndTelemetryRoundTrip) {
   fw::LinkCounters lc;
   lc.forged = 2;
   lc.truncated = 5;
+  lc.foreign_chunks = 4;
+  lc.digest_mismatch = 1;
   coweld_lcm::status_t m;
   fw::to_lcm(s, lc, m);
   Bytes w(static_cast<std::size_t>(m.getEncodedSize()));
@@ -733,6 +993,8 @@ TEST(LinkMessages, StatusAndTelemetryRoundTrip) {
   EXPECT_EQ(d.overruns, 3);
   EXPECT_EQ(d.link_forged, 2);
   EXPECT_EQ(d.link_truncated, 5);
+  EXPECT_EQ(d.link_foreign_chunks, 4);
+  EXPECT_EQ(d.link_digest_mismatch, 1);
   s.active_slot = 0xFF;
   s.fault = {};
   fw::to_lcm(s, lc, m);
@@ -786,10 +1048,11 @@ int udpm_child() {
   Bytes buffer(1 << 20);
   fw::JobReceiver rx(buffer, host_key().public_key, guard);
   fw::CommandVerifier verifier(host_key().public_key, guard);
+  fw::AnswerSigner signer(controller_key().secret_key, 0xB007);
   fw::LinkServer::Options so;
   so.chunk_loss = 0.05;
   so.ack_loss = 0.2;
-  fw::LinkServer server(controller, rx, verifier, so);
+  fw::LinkServer server(controller, rx, verifier, signer, so);
   std::atomic<bool> stop{false};
   std::thread comms([&] {
     while (!stop.load()) server.handle(20);
@@ -801,7 +1064,7 @@ int udpm_child() {
   o.max_rounds = 20;
   o.chunk_loss = 0.1;
   o.loss_seed = 3;
-  link::JobUploader up(host, host_key().secret_key, o);
+  link::JobUploader up(host, host_key().secret_key, controller_key().public_key, o);
   const link::UploadResult r = up.upload(job_bytes(), 1);
   stop = true;
   comms.join();
@@ -827,6 +1090,7 @@ int udpm_child() {
 TEST(Udpm, UploadInAPrivateNetworkNamespace) {
   (void)job_bytes();  // build the job before forking
   (void)host_key();
+  (void)controller_key();
   std::fflush(nullptr);
   const pid_t pid = ::fork();
   ASSERT_GE(pid, 0);
@@ -846,12 +1110,12 @@ TEST(Udpm, UploadInAPrivateNetworkNamespace) {
 // hears REJECTED with the controller's reason, and the receiver is free for the next upload.
 TEST_F(Memq, AJobTheControllerRefusesIsRejectedWithItsReason) {
   ASSERT_TRUE(lcm.good());
-  fw::LinkServer server(lcm, rx, verifier);
+  fw::LinkServer server(lcm, rx, verifier, signer);
   server.on_accept([&](fw::JobReceiver&, char* why, std::size_t n) {
     std::snprintf(why, n, "job robot 2 is 'robot9', the controller's is 'robot2'");
     return false;
   });
-  link::JobUploader up(lcm, host_key().secret_key, small_chunks());
+  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   EXPECT_FALSE(r.accepted());
   EXPECT_NE(r.reason.find("robot9"), std::string::npos) << r.reason;

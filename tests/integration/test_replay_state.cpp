@@ -4,6 +4,7 @@
 // refuses to start without a replay state it can write (or the explicit no_replay_state of
 // tests), and reads back the one it kept.
 #include "common/files/data_paths.hpp"
+#include "common/link/signing.hpp"
 #include "firmware/app/fw_config.hpp"
 #include "firmware/app/fw_runtime.hpp"
 #include "firmware/link/comms_thread.hpp"
@@ -25,9 +26,14 @@ struct ReplayState : ::testing::Test {
   FwConfig config = read_fw_config(data_dir() / "controllers" / "paper-sim.yaml");
   FwRuntime rt{config, RuntimeOptions{}};
 
-  /// The message the comms thread's construction throws with `o`, or "" when it starts.
-  std::string refusal(CommsOptions o) {
+  /// The controller's own key (every comms thread signs its answers with one).
+  SecretKey controller_key = generate_key_pair().secret_key;
+
+  /// The message the comms thread's construction throws with `o` (given the controller key
+  /// unless `without_key`), or "" when it starts.
+  std::string refusal(CommsOptions o, bool without_key = false) {
     o.lcm_url = "memq://";
+    if (!without_key) o.controller_key = controller_key;
     try {
       CommsThread comms(o, rt.controller(), rt.store());
     } catch (const std::runtime_error& e) {
@@ -53,6 +59,17 @@ TEST_F(ReplayState, NoStateDirIsRefusedUnlessTestsSaySo) {
   CommsOptions tests_only;
   tests_only.no_replay_state = true;
   EXPECT_EQ(refusal(tests_only), "");
+}
+
+// Issue 18 item 4: every answer is signed with the controller's key, so a comms thread without
+// one does not start (coweld-fw says so first, naming controller_secret_key_file).
+TEST_F(ReplayState, NoControllerKeyIsRefused) {
+  CommsOptions o;
+  o.no_replay_state = true;
+  const std::string m = refusal(o, true);
+  EXPECT_TRUE(has(m, "no controller secret key")) << m;
+  EXPECT_TRUE(has(m, "controller_secret_key_file")) << m;
+  EXPECT_EQ(refusal(o), "");
 }
 
 TEST_F(ReplayState, AMissingOrUnusableStateDirStopsTheStartNotTheFirstJob) {
