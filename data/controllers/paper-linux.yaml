@@ -16,6 +16,12 @@ lcm_url: udpm://239.255.76.67:7667?ttl=0      # the cell network, not routed
 # The host's Ed25519 public key, installed with the config (tools/flash --key host.pub). The
 # controller refuses to start without it: every job and motion command must be signed.
 host_public_key_file: host.pub
+# The controller's own Ed25519 secret key: it signs every answer (acks, status, telemetry), and
+# the host pins its public half (coweld upload/start/status ... --controller-key board.pub).
+# `coweld key gen --controller --out board` makes the pair on the host, tools/flash
+# --controller-key board.key installs it (0600, owned by the service user coweld). The
+# controller refuses to start without it, or when group or others may read it.
+controller_secret_key_file: controller.key
 job_capacity_mb: 32
 telemetry_decimation: 10      # 20 Hz telemetry
 rt: {priority: 80, cpu: 1, lock_memory: true}  # CPU 1 isolated (isolcpus=1 nohz_full=1)

@@ -430,11 +430,18 @@ PreflightReport run_preflight(const FwConfig* config, const std::string& config_
   if (config != nullptr) {
     std::ostringstream s;
     s << config->file.string() << ": " << config->name << ", period " << config->period * 1e3 << " ms, "
-      << config->robots.size() << " robots, host key " << (config->host_public_key ? "set" : "NOT set");
-    rep.checks.push_back(config->host_public_key
-                             ? make("config", CheckStatus::kPass, s.str())
-                             : make("config", CheckStatus::kFail, s.str(),
-                                    "install the host's public key (coweld key gen on the host, tools/flash --key)"));
+      << config->robots.size() << " robots, host key " << (config->host_public_key ? "set" : "NOT set")
+      << ", controller key " << (config->controller_secret_key ? "set" : "NOT set");
+    if (!config->host_public_key) {
+      rep.checks.push_back(make("config", CheckStatus::kFail, s.str(),
+                                "install the host's public key (coweld key gen on the host, tools/flash --key)"));
+    } else if (!config->controller_secret_key) {
+      rep.checks.push_back(make("config", CheckStatus::kFail, s.str(),
+                                "install the controller's secret key (coweld key gen --controller on the host, "
+                                "controller_secret_key_file, tools/flash --controller-key)"));
+    } else {
+      rep.checks.push_back(make("config", CheckStatus::kPass, s.str()));
+    }
   } else {
     rep.checks.push_back(make("config", CheckStatus::kFail, config_error,
                               "correct the file (coweld-fw --check-config FILE names file, line and key)"));

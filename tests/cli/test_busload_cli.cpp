@@ -1,6 +1,7 @@
 // `coweld busload` (host/cli/busload_commands.hpp) and the deployment scripts: the figures
 // against the closed form of the worst-case frame lengths written out here, the exit codes of
 // the real binary, and `tools/flash --dry-run` / `tools/preflight` as a user runs them.
+#include "common/link/signing.hpp"
 #include "support/shell_run.hpp"
 #include "support/temp_dir.hpp"
 #include "host/cli/busload_commands.hpp"
@@ -154,15 +155,20 @@ TEST(FlashTool, DryRunPrintsEveryStep) {
   TempDir dir;
   const fs::path key = dir.path() / "host.pub";
   std::ofstream(key) << std::string(64, 'a') << "\n";
+  const fs::path board_key = dir.path() / "board.key";
+  coweld::write_secret_key_file(board_key, coweld::generate_key_pair().secret_key);
   const std::string flash = (kSource / "tools" / "flash").string();
   const ShellRun r = sh(flash + " --board board.invalid --user op --dry-run --deb /nowhere/coweld-fw_0.1.0_amd64.deb"
                    " --config " + quoted(kSource / "data" / "controllers" / "paper-linux.yaml") +
-                   " --key " + quoted(key) + " --build-dir " + quoted(dir.path() / "none"));
+                   " --key " + quoted(key) + " --controller-key " + quoted(board_key) + " --build-dir " +
+                   quoted(dir.path() / "none"));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   for (const std::string step :
        {"dpkg --print-architecture); [ \"$a\" = amd64 ]", "systemctl is-active --quiet coweld-fw.service", "scp ", "op@board.invalid:/tmp/coweld-flash.",
         "sudo dpkg -i /tmp/coweld-flash.", "/coweld-fw_0.1.0_amd64.deb",
-        "/etc/coweld/controller.yaml", "/etc/coweld/host.pub", "/usr/share/coweld/tools/preflight",
+        "/etc/coweld/controller.yaml", "/etc/coweld/host.pub", "mkdir -m 0700 -p /tmp/coweld-flash.",
+        "sudo install -m 0600 -o coweld -g coweld /tmp/coweld-flash.", "/board.key /etc/coweld/controller.key",
+        "/usr/share/coweld/tools/preflight",
         "sudo systemctl enable coweld-fw.service"}) {
     EXPECT_NE(r.out.find(step), std::string::npos) << "missing '" << step << "' in:\n" << r.out;
   }
@@ -172,6 +178,15 @@ TEST(FlashTool, DryRunPrintsEveryStep) {
   EXPECT_LT(r.out.find("preflight"), r.out.find("systemctl enable")) << r.out;
   // The board's architecture is checked before anything on it changes.
   EXPECT_LT(r.out.find("dpkg --print-architecture"), r.out.find("systemctl is-active")) << r.out;
+  // The controller key lands after dpkg -i made the service user, and before the preflight.
+  EXPECT_LT(r.out.find("dpkg -i"), r.out.find("/etc/coweld/controller.key")) << r.out;
+  EXPECT_LT(r.out.find("/etc/coweld/controller.key"), r.out.find("/usr/share/coweld/tools/preflight")) << r.out;
+  // A controller key that others may read is refused before anything runs.
+  fs::permissions(board_key, fs::perms::group_read, fs::perm_options::add);
+  const ShellRun leaky = sh(flash + " --board board.invalid --dry-run --deb /nowhere/coweld-fw_0.1.0_amd64.deb"
+                            " --controller-key " + quoted(board_key));
+  EXPECT_EQ(leaky.exit_code, 2) << leaky.out;
+  EXPECT_NE(leaky.out.find("mode 640"), std::string::npos) << leaky.out;
   // Without --deb it would build the packages: printed, not run.
   const ShellRun build = sh(flash + " --board b --dry-run --build-dir " + quoted(dir.path() / "pkg"));
   ASSERT_EQ(build.exit_code, 0) << build.out;
@@ -197,10 +212,11 @@ TEST(PreflightTool, PrintsATableAndFailsOffBoard) {
   EXPECT_EQ(sh(preflight + " --bogus").exit_code, 2);
   const std::string fw = COWELD_FW;
   if (!fs::exists(fw)) GTEST_SKIP() << fw << " is not built";
-  // The shipped config names host.pub next to it: a copy with a key.
+  // The shipped config names host.pub and controller.key next to it: a copy with both keys.
   TempDir dir;
   fs::copy_file(kSource / "data" / "controllers" / "paper-linux.yaml", dir.path() / "controller.yaml");
   std::ofstream(dir.path() / "host.pub") << std::string(64, 'a') << "\n";
+  coweld::write_secret_key_file(dir.path() / "controller.key", coweld::generate_key_pair().secret_key);
   const ShellRun r = sh(preflight + " --no-service --fw " + quoted(fs::path(fw)) + " --config " + quoted(dir.path() / "controller.yaml"));
   EXPECT_EQ(r.exit_code, 1) << r.out;  // no PREEMPT_RT, no CAN interfaces, no F/T sensors here
   for (const std::string row : {"kernel", "rtprio", "memlock", "isolation", "clock", "config", "can:can0",

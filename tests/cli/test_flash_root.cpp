@@ -4,10 +4,14 @@
 // etc/coweld, the manifest lists exactly the installed files; a tampered or missing file is
 // named by --verify; a newer installed version is refused without --force. The build tree's
 // bundle (cmake --install) where coweld-fw is built, and `systemd-analyze verify` of the unit.
+// The controller's secret key (--controller-key): 0600, owned by the root's coweld user or
+// handed to it at first boot by a tmpfiles.d line, refused when others may read the source.
+#include "common/link/signing.hpp"
 #include "support/shell_run.hpp"
 #include "support/temp_dir.hpp"
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -67,15 +71,23 @@ fs::path make_deb(const fs::path& dir, const std::string& version, const std::st
 
 struct Fixture {
   TempDir dir;
-  fs::path root, key, config;
+  fs::path root, key, controller_key, config;
   Fixture() {
     root = dir.path() / "root";
     fs::create_directories(root);
     key = dir.path() / "cell-host.pub";
     std::ofstream(key) << std::string(64, 'b') << "\n";
+    controller_key = dir.path() / "board.key";  // as coweld key gen --controller writes it: 0600
+    coweld::write_secret_key_file(controller_key, coweld::generate_key_pair().secret_key);
     config = kSource / "data" / "controllers" / "paper-linux.yaml";
   }
 };
+
+struct stat stat_of(const fs::path& p) {
+  struct stat st {};
+  EXPECT_EQ(::stat(p.c_str(), &st), 0) << p;
+  return st;
+}
 
 // The paths of the manifest (sha256sum format), and of the regular files under root.
 std::set<std::string> manifest_paths(const fs::path& root) {
@@ -104,9 +116,17 @@ TEST(FlashRoot, RoundTripTamperAndVersions) {
   const fs::path deb = make_deb(f.dir.path(), "0.1.0");
   const std::string none = " --build-dir " + q(f.dir.path() / "no-build");
   const ShellRun in = sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(deb) + " --config " + q(f.config) +
-                         " --key " + q(f.key) + none);
+                         " --key " + q(f.key) + " --controller-key " + q(f.controller_key) + none);
   ASSERT_EQ(in.exit_code, 0) << in.out;
   EXPECT_TRUE(has(in.out, "files match")) << in.out;
+  // paper-linux.yaml says controller_secret_key_file: controller.key. The root has no coweld
+  // user yet (systemd-sysusers makes it at the first boot): root owns the key, 0600, and a
+  // tmpfiles.d line gives it to coweld at boot.
+  const fs::path installed_key = f.root / "etc/coweld/controller.key";
+  EXPECT_EQ(slurp(installed_key), slurp(f.controller_key));
+  EXPECT_EQ(stat_of(installed_key).st_mode & 07777, 0600u);
+  EXPECT_TRUE(has(slurp(f.root / "etc/tmpfiles.d/coweld-controller-key.conf"),
+                  "\nz /etc/coweld/controller.key 0600 coweld coweld -\n"));
   // Where the package and the provisioning put things.
   EXPECT_EQ(slurp(f.root / "usr/bin/coweld-fw"), "#!/bin/sh\necho coweld-fw 0.1.0\n");
   EXPECT_EQ(slurp(f.root / "etc/coweld/controller.yaml"), slurp(f.config));
@@ -120,6 +140,7 @@ TEST(FlashRoot, RoundTripTamperAndVersions) {
   files.erase("var/lib/coweld/manifest.sha256");
   EXPECT_EQ(manifest_paths(f.root), files);
   EXPECT_TRUE(files.count("usr/lib/systemd/system/coweld-fw.service")) << in.out;
+  EXPECT_TRUE(files.count("etc/coweld/controller.key")) << in.out;
   // Its sums are the files' own (sha256sum of one file, recomputed here).
   const ShellRun sum = sh("cd " + q(f.root) + " && sha256sum usr/bin/coweld-fw");
   EXPECT_TRUE(has(slurp(f.root / "var/lib/coweld/manifest.sha256"), sum.out)) << sum.out;
@@ -155,6 +176,45 @@ TEST(FlashRoot, RoundTripTamperAndVersions) {
   EXPECT_EQ(sh(verify).exit_code, 0);
   // The same version again is no downgrade.
   EXPECT_EQ(sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(deb) + none).exit_code, 0);
+  // Not given again, the controller key is kept, with its mode and its tmpfiles.d line.
+  EXPECT_EQ(slurp(installed_key), slurp(f.controller_key));
+  EXPECT_EQ(stat_of(installed_key).st_mode & 07777, 0600u);
+  EXPECT_TRUE(fs::exists(f.root / "etc/tmpfiles.d/coweld-controller-key.conf"));
+  EXPECT_EQ(sh(verify).exit_code, 0);
+}
+
+// A root that knows the service user (a board that has booted once): the controller key is its
+// file at once, 0600, and no tmpfiles.d line is needed. A secret key that group or others may
+// read is refused before anything is installed, naming the file.
+TEST(FlashRoot, ControllerKeyBelongsToTheServiceUserAndMustBePrivate) {
+  if (!have_dpkg()) GTEST_SKIP() << "needs dpkg-deb, dpkg and sha256sum";
+  if (::geteuid() != 0) GTEST_SKIP() << "chown to another user needs root";
+  Fixture f;
+  const fs::path deb = make_deb(f.dir.path(), "0.1.0");
+  const std::string none = " --build-dir " + q(f.dir.path() / "no-build");
+  fs::create_directories(f.root / "etc");
+  std::ofstream(f.root / "etc/passwd") << "root:x:0:0:root:/root:/bin/bash\n"
+                                       << "coweld:x:991:993:coweld controller:/var/lib/coweld:/usr/sbin/nologin\n";
+  const ShellRun in = sh(kFlash + " --target-root " + q(f.root) + " --deb " + q(deb) + " --config " + q(f.config) +
+                         " --key " + q(f.key) + " --controller-key " + q(f.controller_key) + none);
+  ASSERT_EQ(in.exit_code, 0) << in.out;
+  const struct stat st = stat_of(f.root / "etc/coweld/controller.key");
+  EXPECT_EQ(st.st_mode & 07777, 0600u);
+  EXPECT_EQ(st.st_uid, 991u);
+  EXPECT_EQ(st.st_gid, 993u);
+  EXPECT_FALSE(fs::exists(f.root / "etc/tmpfiles.d/coweld-controller-key.conf"));
+
+  const fs::path leaky = f.dir.path() / "leaky.key";
+  fs::copy_file(f.controller_key, leaky);
+  fs::permissions(leaky, fs::perms::others_read, fs::perm_options::add);
+  const fs::path empty = f.dir.path() / "empty";
+  fs::create_directories(empty);
+  const ShellRun refused = sh(kFlash + " --target-root " + q(empty) + " --deb " + q(deb) + " --config " + q(f.config) +
+                              " --controller-key " + q(leaky) + none);
+  EXPECT_EQ(refused.exit_code, 2) << refused.out;
+  EXPECT_TRUE(has(refused.out, leaky.string())) << refused.out;
+  EXPECT_TRUE(has(refused.out, "mode 604")) << refused.out;
+  EXPECT_TRUE(fs::is_empty(empty)) << "a refused flash installs nothing";
 }
 
 TEST(FlashRoot, CpuZeroGetsADropInAndMistakesAreRefused) {
@@ -235,12 +295,13 @@ TEST(FlashRoot, FromTheBuildTree) {
   if (sh("command -v sha256sum && command -v dpkg").exit_code != 0) GTEST_SKIP() << "needs sha256sum, dpkg";
   Fixture f;
   const ShellRun r = sh(kFlash + " --target-root " + q(f.root) + " --build-dir " + q(build) + " --config " +
-                        q(f.config) + " --key " + q(f.key));
+                        q(f.config) + " --key " + q(f.key) + " --controller-key " + q(f.controller_key));
   ASSERT_EQ(r.exit_code, 0) << r.out;
   EXPECT_TRUE(has(r.out, "--check-config")) << r.out;
   for (const char* p : {"usr/bin/coweld-fw", "usr/lib/systemd/system/coweld-fw.service",
                         "usr/share/coweld/controllers/paper-linux.yaml", "usr/share/coweld/tools/preflight",
-                        "etc/coweld/controller.yaml", "etc/coweld/host.pub", "var/lib/coweld/version"}) {
+                        "etc/coweld/controller.yaml", "etc/coweld/host.pub", "etc/coweld/controller.key",
+                        "var/lib/coweld/version"}) {
     EXPECT_TRUE(fs::exists(f.root / p)) << p << "\n" << r.out;
   }
   EXPECT_EQ(sh("cmp " + q(fw) + " " + q(f.root / "usr/bin/coweld-fw")).exit_code, 0);

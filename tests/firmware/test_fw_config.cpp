@@ -185,7 +185,19 @@ TEST(FwConfig, ShippedLinuxConfigWithItsKey) {
     EXPECT_NE(std::string(e.what()).find((dir.path() / "host.pub").string()), std::string::npos) << e.what();
   }
   dir.write("host.pub", kKeyHex + "\n");
+  // Then at controller_secret_key_file: the controller's own key (it signs every answer).
+  try {
+    (void)read_fw_config(file);
+    ADD_FAILURE() << "a missing controller key file was accepted";
+  } catch (const FileError& e) {
+    EXPECT_EQ(e.key(), "controller.controller_secret_key_file") << e.what();
+    EXPECT_NE(std::string(e.what()).find((dir.path() / "controller.key").string()), std::string::npos) << e.what();
+  }
+  const KeyPair controller = generate_key_pair();
+  write_secret_key_file(dir.path() / "controller.key", controller.secret_key);
   const FwConfig c = read_fw_config(file);
+  ASSERT_TRUE(c.controller_secret_key.has_value());
+  EXPECT_EQ(*c.controller_secret_key, controller.secret_key);
   ASSERT_TRUE(c.host_public_key.has_value());
   EXPECT_EQ((*c.host_public_key)[0], 0x00);
   EXPECT_EQ((*c.host_public_key)[1], 0x11);
@@ -462,6 +474,7 @@ TEST(FwConfig, ShippedLinuxConfigHasItsIoModule) {
   std::ifstream in(shipped("paper-linux.yaml"));
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   dir.write("host.pub", kKeyHex + "\n");
+  write_secret_key_file(dir.path() / "controller.key", generate_key_pair().secret_key);
   const FwConfig c = read_fw_config(dir.write("controller.yaml", text));
   ASSERT_TRUE(c.io.has_value());
   const Cia401IoConfig& m = c.io->module;

@@ -6,6 +6,7 @@
 #include "support/temp_dir.hpp"
 #include "board/linux/udp_datagram.hpp"
 #include "board/sim/sim_ft_server.hpp"
+#include "common/link/signing.hpp"
 #include "firmware/app/preflight.hpp"
 
 #include <gtest/gtest.h>
@@ -52,6 +53,8 @@ fs::path board_config(const TempDir& dir) {
   const fs::path cfg = dir.path() / "controller.yaml";
   fs::copy_file(kSource / "data" / "controllers" / "paper-linux.yaml", cfg);
   std::ofstream(dir.path() / "host.pub") << std::string(64, 'a') << "\n";
+  // controller_secret_key_file: controller.key, the controller's own key (0600).
+  write_secret_key_file(dir.path() / "controller.key", generate_key_pair().secret_key);
   return cfg;
 }
 
@@ -354,6 +357,28 @@ TEST(Preflight, CanProbeOfAFakeSysTree) {
   c = check_can_restart(can, p);
   EXPECT_EQ(c.status, CheckStatus::kWarn);
   EXPECT_TRUE(has(c.detail, "restart-ms unknown")) << c.detail;
+}
+
+// The config row fails, with the fix, when a key the controller cannot run without is missing:
+// the host's (jobs and commands) or the controller's own (it signs every answer).
+TEST(Preflight, ConfigRowNeedsBothKeys) {
+  TempDir dir;
+  FwConfig config = read_fw_config(board_config(dir));
+  for (auto& r : config.robots) r.ft.reset();  // no F/T probe: nothing is sent anywhere
+  board::CanProbeInputs in;
+  in.sys_class_net = (dir.path() / "no-net").string();
+  in.socketcan_lib = false;
+  in.ip_details = [](const std::string&) -> std::optional<std::string> { return std::nullopt; };
+  const auto row = [&] { return *run_preflight(&config, "", PreflightOptions{false, 0.01}, in).find("config"); };
+  EXPECT_EQ(row().status, CheckStatus::kPass) << row().detail;
+  EXPECT_TRUE(has(row().detail, "controller key set")) << row().detail;
+  config.controller_secret_key.reset();
+  EXPECT_EQ(row().status, CheckStatus::kFail);
+  EXPECT_TRUE(has(row().detail, "controller key NOT set")) << row().detail;
+  EXPECT_TRUE(has(row().fix, "--controller-key")) << row().fix;
+  config.host_public_key.reset();
+  EXPECT_EQ(row().status, CheckStatus::kFail);
+  EXPECT_TRUE(has(row().fix, "host's public key")) << row().fix;
 }
 
 // run_preflight adds a CAN interface's queue and restart rows when it is there and a CAN one.

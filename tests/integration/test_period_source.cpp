@@ -3,6 +3,7 @@
 // period (what coweld-fw admits) must agree, or the README's procedure plans a job that the
 // controller refuses; and when they do not, the controller's refusal names both periods and
 // the fix (firmware/control/cell_controller.cpp, CellController::admit).
+#include "common/link/signing.hpp"
 #include "support/link_test_job.hpp"
 #include "support/temp_dir.hpp"
 #include "common/files/cell_file.hpp"
@@ -35,12 +36,14 @@ namespace {
 namespace fs = std::filesystem;
 
 // The shipped real-board configuration as tools/flash installs it: with the host key it names
-// (host_public_key_file: host.pub) next to it; the repository ships no key.
+// (host_public_key_file: host.pub) and the controller key (controller_secret_key_file:
+// controller.key) next to it; the repository ships no key.
 FwConfig shipped_linux_config(const test::TempDir& dir) {
   std::ifstream in(data_dir() / "controllers" / "paper-linux.yaml");
   const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   EXPECT_FALSE(text.empty());
   dir.write("host.pub", std::string(64, 'a') + "\n");
+  write_secret_key_file(dir.path() / "controller.key", generate_key_pair().secret_key);  // 0600
   return read_fw_config(dir.write("controller.yaml", text));  // with the bus-load check
 }
 
