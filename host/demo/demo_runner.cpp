@@ -149,6 +149,14 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   rt.stop();
   recorder.close();
   res.run_seconds = since(t_run);
+  // What signing every answer cost the controller's comms thread.
+  const std::uint64_t signed_answers = comms.signer().signed_answers();
+  progress << "demo: the controller signed " << signed_answers << " answers (acks, status, telemetry) in "
+           << std::setprecision(3) << comms.signer().sign_seconds() << " s on its comms thread ("
+           << std::setprecision(1)
+           << (signed_answers > 0 ? 1e6 * comms.signer().sign_seconds() / static_cast<double>(signed_answers) : 0.0)
+           << " us each); the host ignored " << watch.forged() << " forged and " << watch.stale()
+           << " stale status messages" << std::endl;
 
   // 6. Report from the recorded log, as `coweld report` does.
   const link::RunLog log = link::read_run_log(res.log);
