@@ -398,12 +398,16 @@ void add_link_commands(CLI::App& app) {
   auto* key = app.add_subcommand("key", "Signing keys (Ed25519): the host's and the controller's");
   auto* gen = key->add_subcommand("gen", "Make a key pair: PREFIX.key (secret, 0600) and PREFIX.pub");
   auto ko = std::make_shared<KeyOpts>();
-  gen->add_option("--out", ko->out, "File prefix")->capture_default_str();
+  auto* out = gen->add_option("--out", ko->out, "File prefix (default: host, or controller with --controller)");
   gen->add_flag("--force", ko->force, "Replace an existing key pair");
   gen->add_flag("--controller", ko->controller,
                 "The controller's key pair (it signs its answers): PREFIX.key goes to the controller "
                 "(controller_secret_key_file), PREFIX.pub stays here (--controller-key)");
-  gen->callback([ko] { key_gen(*ko); });
+  gen->callback([ko, out] {
+    // Without --out, the controller's pair is not written over the host's name.
+    if (ko->controller && out->count() == 0) ko->out = "controller";
+    key_gen(*ko);
+  });
   key->require_subcommand(1);
 
   auto* up = app.add_subcommand("upload", "Upload a job to the controller in signed, acknowledged chunks");

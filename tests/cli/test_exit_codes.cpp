@@ -110,6 +110,14 @@ TEST(ExitCodes, CommandsThatReadAnswersNeedTheControllerKey) {
   const ShellRun stop = run("stop --lcm-url memq://");
   EXPECT_EQ(stop.exit_code, 0) << stop.out;
   EXPECT_TRUE(has(stop.out, "sent stop (unsigned)")) << stop.out;
+  // key gen --controller without --out writes controller.key/.pub, never the host's names.
+  const std::filesystem::path sub = dir.path() / "gen";
+  std::filesystem::create_directories(sub);
+  const ShellRun gen = sh("cd '" + sub.string() + "' && " + kCoweld + " key gen --controller");
+  EXPECT_EQ(gen.exit_code, 0) << gen.out;
+  EXPECT_TRUE(std::filesystem::exists(sub / "controller.key")) << gen.out;
+  EXPECT_TRUE(has(gen.out, "controller_secret_key_file")) << gen.out;
+  EXPECT_FALSE(std::filesystem::exists(sub / "host.key"));
   // A key file that is not there is an input file: exit 1, named.
   const ShellRun missing = run("status --controller-key " + key + "-none.pub --lcm-url memq://");
   EXPECT_EQ(missing.exit_code, 1) << missing.out;
