@@ -50,6 +50,8 @@ inline constexpr const char* kAckChannel = "COWELD_JOB_ACK";
 inline constexpr const char* kCommandChannel = "COWELD_COMMAND";
 inline constexpr const char* kStatusChannel = "COWELD_STATUS";
 inline constexpr const char* kTelemetryChannel = "COWELD_TELEMETRY";
+/// status_request_t: a status now, answered with the request's nonce (unsigned requests).
+inline constexpr const char* kStatusRequestChannel = "COWELD_STATUS_REQUEST";
 
 /// Largest chunk either end sends or takes (bytes).
 inline constexpr std::size_t kMaxChunkSize = 256 * 1024;

@@ -77,6 +77,7 @@ CommsThread::CommsThread(const CommsOptions& options, CellController& controller
   server_ = std::make_unique<LinkServer>(*lcm_, *receiver_, *verifier_, *signer_, options.link);
   server_->on_accept([this](JobReceiver& r, char* why, std::size_t n) { return on_accept(r, why, n); });
   server_->on_command([this](const CommandCheck& c) { on_command(c); });
+  server_->on_status_request([this](std::uint64_t nonce) { pending_nonce_ = nonce; });  // the latest
 }
 
 CommsThread::~CommsThread() { stop(); }
@@ -162,10 +163,18 @@ void CommsThread::periodic() {
   const double now = wall_seconds();
   const bool changed = status_.state != last_state_ || status_.last_command_id != last_command_id_ ||
                        status_.last_result != last_result_;
-  if (changed || now - last_status_time_ >= 1.0 / options_.status_rate) {
+  // A status request is answered with its nonce, at most once per kStatusRequestInterval
+  // (requests are unsigned: anybody may ask, nobody can make the controller sign faster).
+  const bool answer_request = pending_nonce_ != 0 && now - last_request_answer_ >= kStatusRequestInterval;
+  if (changed || answer_request || now - last_status_time_ >= 1.0 / options_.status_rate) {
     coweld_lcm::status_t s;
     to_lcm(status_, server_->counters(), s);
+    s.request_nonce = answer_request ? static_cast<std::int64_t>(pending_nonce_) : 0;
     server_->publish(s);
+    if (answer_request) {
+      pending_nonce_ = 0;
+      last_request_answer_ = now;
+    }
     last_status_time_ = now;
     last_state_ = status_.state;
     last_command_id_ = status_.last_command_id;

@@ -13,7 +13,9 @@
 //    the RT core's command ring. A full ring is counted by the controller.
 //  - telemetry: every sample the RT thread produced is taken from its ring; every
 //    decimation-th is published. The RT thread never waits: a full ring drops and counts.
-//  - status: published at status_rate and whenever the state or last command changes.
+//  - status: published at status_rate and whenever the state or last command changes, and in
+//    answer to a status request (status_request_t: the status carries its nonce; at most one
+//    answer per kStatusRequestInterval, to the latest request).
 //  - every answer (acks, status, telemetry) is signed here with the controller's own key
 //    (AnswerSigner; a fresh random boot id per start), never on the RT thread.
 // Start with start() (own thread) or drive it with poll() from a loop of the caller's.
@@ -99,6 +101,9 @@ class CommsThread {
   std::uint32_t last_command_id_ = 0;
   CommandResult last_result_ = CommandResult::kNone;
   double last_status_time_ = -1e9;
+  static constexpr double kStatusRequestInterval = 0.05;  // s between answers to requests
+  std::uint64_t pending_nonce_ = 0;      // of the latest status request not yet answered
+  double last_request_answer_ = -1e9;
   std::uint64_t published_ = 0;
   std::uint64_t loads_ = 0;
   std::uint32_t load_id_ = 0;

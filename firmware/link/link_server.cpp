@@ -30,6 +30,7 @@ LinkServer::LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& ve
   subs_[1] = lcm_->subscribe(link::kCommitChannel, &LinkServer::handle_commit, this);
   subs_[2] = lcm_->subscribe(link::kCommandChannel, &LinkServer::handle_command, this);
   subs_[3] = lcm_->subscribe(link::kBeginChannel, &LinkServer::handle_begin, this);
+  subs_[4] = lcm_->subscribe(link::kStatusRequestChannel, &LinkServer::handle_status_request, this);
   if (subs_[0] != nullptr) subs_[0]->setQueueCapacity(options.chunk_queue);
 }
 
@@ -146,6 +147,18 @@ void LinkServer::handle_command(const lcm::ReceiveBuffer* rbuf, const std::strin
   }
   const CommandCheck check = verifier_->check(to_command_view(command_msg_));
   if (command_handler_) command_handler_(check);
+}
+
+// status_request_t is all fixed-size: the generated decoder reads 16 bytes and never
+// allocates or throws; anything else than exactly one message is counted and dropped.
+void LinkServer::handle_status_request(const lcm::ReceiveBuffer* rbuf, const std::string&) {
+  if (status_request_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) !=
+      static_cast<int>(rbuf->data_size)) {
+    ++decode_counters_.truncated;
+    return;
+  }
+  if (status_request_msg_.nonce == 0) return;  // "no request": the periodic statuses' value
+  if (status_request_handler_) status_request_handler_(static_cast<std::uint64_t>(status_request_msg_.nonce));
 }
 
 void LinkServer::publish(coweld_lcm::status_t& status) { publish_signed(link::kStatusChannel, status); }

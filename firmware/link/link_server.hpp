@@ -17,6 +17,10 @@
 // commits and commands decode into members without allocating; liblcm itself allocates when
 // it receives and publishes, which is why this lives in the comms thread, never the RT one.
 //
+// A status_request_t (unsigned: anybody may ask) is handed to a callback with its nonce; the
+// caller answers with a signed status carrying it, which proves the status newer than the
+// request.
+//
 // Loss injection for tests: a seeded fraction of incoming chunks and of outgoing acks is
 // dropped on purpose.
 
@@ -29,6 +33,7 @@
 #include <coweld_lcm/command_t.hpp>
 #include <coweld_lcm/job_ack_t.hpp>
 #include <coweld_lcm/job_commit_t.hpp>
+#include <coweld_lcm/status_request_t.hpp>
 
 #include <cstdint>
 #include <functional>
@@ -69,6 +74,9 @@ class LinkServer {
   /// Called once when an upload has been accepted (the receiver holds the job), before the
   /// verdict is sent. Returning false (with a reason in why) turns it into REJECTED.
   using AcceptHandler = std::function<bool(JobReceiver&, char* why, std::size_t why_size)>;
+  /// Called for every status_request_t that decodes, with its nonce (non-zero): the caller
+  /// publishes a status carrying it (comms_thread.hpp rate-limits the answers).
+  using StatusRequestHandler = std::function<void(std::uint64_t nonce)>;
 
   /// Subscribes on `lcm` (which must outlive this). receiver, verifier and signer likewise.
   LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, AnswerSigner& signer,
@@ -81,6 +89,7 @@ class LinkServer {
 
   void on_command(CommandHandler h) { command_handler_ = std::move(h); }
   void on_accept(AcceptHandler h) { accept_handler_ = std::move(h); }
+  void on_status_request(StatusRequestHandler h) { status_request_handler_ = std::move(h); }
   /// Receive uploads with another receiver from now on (e.g. one per job buffer).
   void set_receiver(JobReceiver& receiver) noexcept { receiver_ = &receiver; }
 
@@ -100,6 +109,7 @@ class LinkServer {
   void handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_command(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  void handle_status_request(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   /// ack_ as a signed job_ack_t answering the request whose request_digest is `request`.
   void send_ack(const Digest& request);
   /// Publishes the signed bytes of `m` on `channel`.
@@ -112,11 +122,13 @@ class LinkServer {
   AnswerSigner* signer_;
   LossInjector chunk_loss_;
   LossInjector ack_loss_;
-  lcm::Subscription* subs_[4] = {nullptr, nullptr, nullptr, nullptr};
+  lcm::Subscription* subs_[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
   CommandHandler command_handler_;
+  StatusRequestHandler status_request_handler_;
   AcceptHandler accept_handler_;
   coweld_lcm::job_commit_t commit_msg_{};
   coweld_lcm::command_t command_msg_{};
+  coweld_lcm::status_request_t status_request_msg_{};
   coweld_lcm::job_ack_t ack_msg_{};
   UploadAck ack_{};
   Digest begin_request_{};    // request_digest of the begin of the upload being received

@@ -72,10 +72,11 @@ struct StatusWait {
   std::uint64_t stale = 0;
 };
 
+/// The controller's status now: asked for with a fresh nonce, so a replayed one is never taken.
 StatusWait wait_status(lcm::LCM& l, const PublicKey& key, double seconds) {
   link::StatusListener listener(l, key);
   StatusWait w;
-  w.status = listener.wait(seconds);
+  w.status = listener.request(seconds);
   w.forged = listener.forged();
   w.stale = listener.stale();
   return w;

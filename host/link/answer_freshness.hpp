@@ -7,7 +7,8 @@
 // older start earlier). Pure logic, no clock of its own.
 //
 // What it cannot do: tell the first answer a fresh listener sees from a replay (a new
-// `coweld status` run has seen nothing yet); that would need a challenge from the host.
+// `coweld status` run has seen nothing yet); for that the host asks with a nonce
+// (status_listener.hpp request(), status_request_t).
 
 #include <cstdint>
 

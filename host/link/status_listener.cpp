@@ -4,6 +4,7 @@
 #include "common/link/link_protocol.hpp"
 #include "host/link/lcm_decode.hpp"
 
+#include <coweld_lcm/status_request_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
@@ -52,7 +53,9 @@ StatusListener::~StatusListener() {
 }
 
 void StatusListener::on_status(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-  if (take(rbuf, status_freshness_, status_)) ++statuses_;
+  if (!take(rbuf, status_freshness_, status_)) return;
+  ++statuses_;
+  if (awaited_nonce_ != 0 && static_cast<std::uint64_t>(status_->request_nonce) == awaited_nonce_) answered_ = status_;
 }
 
 void StatusListener::on_telemetry(const lcm::ReceiveBuffer* rbuf, const std::string&) {
@@ -70,6 +73,33 @@ std::optional<coweld_lcm::status_t> StatusListener::wait(double seconds) {
       throw std::runtime_error("LCM receive failed");
   }
   return status_;
+}
+
+std::optional<coweld_lcm::status_t> StatusListener::request(double seconds) {
+  using Clock = std::chrono::steady_clock;
+  std::uint64_t nonce = 0;
+  while (nonce == 0) nonce = random_u64();
+  coweld_lcm::status_request_t r{};
+  r.nonce = static_cast<std::int64_t>(nonce);
+  awaited_nonce_ = nonce;
+  answered_.reset();
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  auto next_send = Clock::now();
+  while (!answered_) {
+    const auto now = Clock::now();
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now).count();
+    if (left <= 0) break;
+    if (now >= next_send) {
+      if (lcm_->publish(kStatusRequestChannel, &r) != 0) throw std::runtime_error("LCM publish of the status request failed");
+      next_send = now + std::chrono::milliseconds(250);
+    }
+    if (lcm_->handleTimeout(static_cast<int>(std::min<long long>(left, 20))) < 0)
+      throw std::runtime_error("LCM receive failed");
+  }
+  awaited_nonce_ = 0;
+  std::optional<coweld_lcm::status_t> got = std::move(answered_);
+  answered_.reset();
+  return got;
 }
 
 }  // namespace coweld::link

@@ -5,6 +5,11 @@
 // decode (decode_message, lcm_decode.hpp), then be newer than the last one taken on its
 // channel (answer_freshness.hpp). What fails is counted and dropped: a forged, unsigned or
 // replayed status never shows, and one malformed message cannot end the program.
+//
+// request() asks the controller for its status with a fresh random nonce (status_request_t)
+// and takes only the signed status that carries it back: that one is newer than the request,
+// which a listener that has seen nothing yet cannot otherwise know (a replayed genuine status
+// of the controller's current start verifies and, to a fresh listener, is the newest).
 
 #include "common/link/signing.hpp"
 #include "host/link/answer_freshness.hpp"
@@ -48,6 +53,11 @@ class StatusListener {
   /// pass; the status, or none.
   std::optional<coweld_lcm::status_t> wait(double seconds);
 
+  /// Asks for the status (status_request_t with a fresh nonce, sent again every 0.25 s) and
+  /// handles LCM until the status answering it arrives or `seconds` pass; that status, or none.
+  /// Throws std::runtime_error when LCM cannot publish or receive.
+  std::optional<coweld_lcm::status_t> request(double seconds);
+
  private:
   void on_status(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void on_telemetry(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
@@ -64,6 +74,8 @@ class StatusListener {
   AnswerFreshness status_freshness_;
   AnswerFreshness telemetry_freshness_;
   std::uint64_t statuses_ = 0;
+  std::uint64_t awaited_nonce_ = 0;                 // of the request() in progress
+  std::optional<coweld_lcm::status_t> answered_;    // the status that carried it
   std::uint64_t undecodable_ = 0;
   std::uint64_t forged_ = 0;
   std::uint64_t stale_ = 0;

@@ -850,6 +850,59 @@ TEST_F(Memq, ForgedUnsignedAndReplayedStatusesAreNotShown) {
   EXPECT_TRUE(link::verify_answer(first, controller_key().public_key));
 }
 
+// A host that has seen nothing yet (a fresh `coweld status`) cannot tell a replayed genuine
+// status of the controller's current start from a new one: both verify, and the replay is the
+// first it sees. So it asks (status_request_t with a fresh nonce) and takes only the status
+// that carries its nonce back; a replayer that answers every request with a captured status,
+// ahead of the controller, is not taken.
+TEST_F(Memq, AStatusRequestTakesOnlyTheStatusThatCarriesItsNonce) {
+  std::optional<fw::LinkServer> server;
+  server.emplace(lcm, rx, verifier, signer);
+  Bytes captured;
+  {
+    const ChannelWatcher tap(lcm, link::kStatusChannel, [&](std::span<const std::uint8_t> raw) {
+      if (captured.empty()) captured.assign(raw.begin(), raw.end());
+    });
+    coweld_lcm::status_t weld{};
+    weld.state_name = "Weld";
+    server->publish(weld);
+    while (lcm.handleTimeout(0) > 0) {
+    }
+  }
+  ASSERT_TRUE(link::verify_answer(captured, controller_key().public_key));
+  server.reset();
+  std::size_t replayed = 0;
+  const ChannelWatcher replayer(lcm, link::kStatusRequestChannel, [&](std::span<const std::uint8_t>) {
+    lcm.publish(link::kStatusChannel, captured.data(), static_cast<unsigned>(captured.size()));
+    ++replayed;
+  });
+  server.emplace(lcm, rx, verifier, signer);  // the same start of the controller, later
+
+  // Nobody answers requests yet: the replayed status is not the answer.
+  {
+    link::StatusListener fresh(lcm, controller_key().public_key);
+    EXPECT_FALSE(fresh.request(0.3).has_value());
+    EXPECT_GT(replayed, 0u);
+    ASSERT_TRUE(fresh.status().has_value()) << "it verified and was the newest this listener saw";
+    EXPECT_EQ(fresh.status()->state_name, "Weld");
+  }
+  // The controller answers (as the comms thread does: a status with the request's nonce).
+  std::uint64_t asked = 0;
+  server->on_status_request([&](std::uint64_t nonce) {
+    asked = nonce;
+    coweld_lcm::status_t done{};
+    done.state_name = "Done";
+    done.request_nonce = static_cast<std::int64_t>(nonce);
+    server->publish(done);
+  });
+  link::StatusListener fresh(lcm, controller_key().public_key);
+  const auto got = fresh.request(1.0);
+  ASSERT_TRUE(got.has_value());
+  EXPECT_NE(asked, 0u);
+  EXPECT_EQ(static_cast<std::uint64_t>(got->request_nonce), asked);
+  EXPECT_EQ(got->state_name, "Done");
+}
+
 TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
   fw::LinkServer server(lcm, rx, verifier, signer);
   const Bytes& job = job_bytes();
