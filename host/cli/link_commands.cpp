@@ -234,11 +234,12 @@ struct CommandOpts {
 };
 
 int command(CommandKind kind, const CommandOpts& o) {
-  // Stop and E-stop never wait for a key; every other command, and any --wait (it shows an
-  // answer), needs the controller's key pinned.
+  // Stop and E-stop never wait for a key: they go out first, whatever else is missing. Every
+  // other command, and any --wait (it shows an answer), needs the controller's key pinned.
   const bool always = kind == CommandKind::kStop || kind == CommandKind::kEstop;
   std::optional<PublicKey> ck;
-  if (!always || o.wait) ck = controller_key(o.controller_key, coweld::to_string(kind) + std::string(o.wait ? " --wait" : ""));
+  if (!always) ck = controller_key(o.controller_key, coweld::to_string(kind));
+  if (always && o.wait && !o.controller_key.empty()) ck = read_public_key_file(o.controller_key);
   std::optional<SecretKey> sk;
   std::uint64_t sequence = 0;
   if (!o.key.empty()) {
@@ -252,6 +253,10 @@ int command(CommandKind kind, const CommandOpts& o) {
   sender.send(kind, sequence);
   std::cout << "sent " << coweld::to_string(kind) << (sk ? " (signed, sequence " + std::to_string(sequence) + ")" : " (unsigned)")
             << "\n";
+  if (o.wait && !ck) {
+    throw UsageError(std::string(coweld::to_string(kind)) + " was sent; --wait needs the controller's public key to " +
+                     "show its status: --controller-key FILE");
+  }
   if (o.wait) {
     const StatusWait w = wait_status(*l, *ck, 2.0);
     if (!w.status)

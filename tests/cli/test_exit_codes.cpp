@@ -107,6 +107,11 @@ TEST(ExitCodes, CommandsThatReadAnswersNeedTheControllerKey) {
     EXPECT_EQ(r.exit_code, 2) << c << "\n" << r.out;
     EXPECT_TRUE(has(r.out, "--controller-key")) << c << "\n" << r.out;
   }
+  // An E-stop is never held back by a missing key: it is sent, then --wait is refused.
+  const ShellRun estop = run("estop --wait --lcm-url memq://");
+  EXPECT_EQ(estop.exit_code, 2) << estop.out;
+  EXPECT_TRUE(has(estop.out, "sent estop (unsigned)")) << estop.out;
+  EXPECT_TRUE(has(estop.out, "estop was sent")) << estop.out;
   const ShellRun stop = run("stop --lcm-url memq://");
   EXPECT_EQ(stop.exit_code, 0) << stop.out;
   EXPECT_TRUE(has(stop.out, "sent stop (unsigned)")) << stop.out;
