@@ -6,21 +6,34 @@
 // callback, and publishes status and telemetry.
 // Call handle() in the comms thread's loop; the callbacks run inside it.
 //
+// Every answer (acks, status, telemetry) is signed with the controller's key by an
+// AnswerSigner (answer_signer.hpp) and published as the signed bytes. An ack carries the
+// request_digest of the begin or commit it answers (the COMPLETE notice: of its upload's
+// begin). A begin whose signature does not verify, and a genuine begin whose sequence number is
+// used up (a replay: not the upload in progress sent again), get no answer at all.
+//
 // Begins and chunks are read in place from LCM's receive buffer (link_protocol.hpp
 // decode_begin, decode_chunk), and
 // commits and commands decode into members without allocating; liblcm itself allocates when
 // it receives and publishes, which is why this lives in the comms thread, never the RT one.
 //
+// A status_request_t (unsigned: anybody may ask) is handed to a callback with its nonce; the
+// caller answers with a signed status carrying it, which proves the status newer than the
+// request.
+//
 // Loss injection for tests: a seeded fraction of incoming chunks and of outgoing acks is
 // dropped on purpose.
 
 #include "common/rt/loss_injector.hpp"
+#include "common/link/signing.hpp"
+#include "firmware/link/answer_signer.hpp"
 #include "firmware/link/command_verifier.hpp"
 #include "firmware/link/job_receiver.hpp"
 
 #include <coweld_lcm/command_t.hpp>
 #include <coweld_lcm/job_ack_t.hpp>
 #include <coweld_lcm/job_commit_t.hpp>
+#include <coweld_lcm/status_request_t.hpp>
 
 #include <cstdint>
 #include <functional>
@@ -61,25 +74,31 @@ class LinkServer {
   /// Called once when an upload has been accepted (the receiver holds the job), before the
   /// verdict is sent. Returning false (with a reason in why) turns it into REJECTED.
   using AcceptHandler = std::function<bool(JobReceiver&, char* why, std::size_t why_size)>;
+  /// Called for every status_request_t that decodes, with its nonce (non-zero): the caller
+  /// publishes a status carrying it (comms_thread.hpp rate-limits the answers).
+  using StatusRequestHandler = std::function<void(std::uint64_t nonce)>;
 
-  /// Subscribes on `lcm` (which must outlive this). receiver and verifier likewise.
-  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, Options options);
-  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier)
-      : LinkServer(lcm, receiver, verifier, Options{}) {}
+  /// Subscribes on `lcm` (which must outlive this). receiver, verifier and signer likewise.
+  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, AnswerSigner& signer,
+             Options options);
+  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, AnswerSigner& signer)
+      : LinkServer(lcm, receiver, verifier, signer, Options{}) {}
   ~LinkServer();
   LinkServer(const LinkServer&) = delete;
   LinkServer& operator=(const LinkServer&) = delete;
 
   void on_command(CommandHandler h) { command_handler_ = std::move(h); }
   void on_accept(AcceptHandler h) { accept_handler_ = std::move(h); }
+  void on_status_request(StatusRequestHandler h) { status_request_handler_ = std::move(h); }
   /// Receive uploads with another receiver from now on (e.g. one per job buffer).
   void set_receiver(JobReceiver& receiver) noexcept { receiver_ = &receiver; }
 
   /// lcm.handleTimeout(timeout_ms): >0 a message was handled, 0 timeout, <0 error.
   int handle(int timeout_ms);
 
-  void publish(const coweld_lcm::status_t& status);
-  void publish(const coweld_lcm::telemetry_t& telemetry);
+  /// Stamped, signed (AnswerSigner::seal) and published.
+  void publish(coweld_lcm::status_t& status);
+  void publish(coweld_lcm::telemetry_t& telemetry);
 
   /// Receiver's + verifier's counters + messages that did not decode here.
   [[nodiscard]] LinkCounters counters() const noexcept;
@@ -90,20 +109,29 @@ class LinkServer {
   void handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   void handle_command(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
-  void send_ack();
+  void handle_status_request(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
+  /// ack_ as a signed job_ack_t answering the request whose request_digest is `request`.
+  void send_ack(const Digest& request);
+  /// Publishes the signed bytes of `m` on `channel`.
+  template <class M>
+  void publish_signed(const char* channel, M& m);
 
   lcm::LCM* lcm_;
   JobReceiver* receiver_;
   CommandVerifier* verifier_;
+  AnswerSigner* signer_;
   LossInjector chunk_loss_;
   LossInjector ack_loss_;
-  lcm::Subscription* subs_[4] = {nullptr, nullptr, nullptr, nullptr};
+  lcm::Subscription* subs_[5] = {nullptr, nullptr, nullptr, nullptr, nullptr};
   CommandHandler command_handler_;
+  StatusRequestHandler status_request_handler_;
   AcceptHandler accept_handler_;
   coweld_lcm::job_commit_t commit_msg_{};
   coweld_lcm::command_t command_msg_{};
+  coweld_lcm::status_request_t status_request_msg_{};
   coweld_lcm::job_ack_t ack_msg_{};
   UploadAck ack_{};
+  Digest begin_request_{};    // request_digest of the begin of the upload being received
   UploadAck last_verdict_{};  // of the last decided upload, for commits repeated after a rebind
   LinkCounters decode_counters_;
   Stats stats_;

@@ -1,30 +1,44 @@
 #include "host/link/status_listener.hpp"
 
+#include "common/link/answer_signing.hpp"
 #include "common/link/link_protocol.hpp"
 #include "host/link/lcm_decode.hpp"
 
+#include <coweld_lcm/status_request_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
 #include <algorithm>
 #include <chrono>
+#include <span>
 #include <stdexcept>
 #include <utility>
 
 namespace coweld::link {
-namespace {
 
-/// The message in `rbuf` into `into`, when it decodes (decode_message).
 template <class T>
-bool decode_into(const lcm::ReceiveBuffer* rbuf, std::optional<T>& into) {
+bool StatusListener::take(const lcm::ReceiveBuffer* rbuf, AnswerFreshness& freshness, std::optional<T>& into) {
+  const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data), rbuf->data_size);
+  if (!verify_answer(raw, controller_key_)) {
+    ++forged_;
+    return false;
+  }
   T m;
-  if (!decode_message(rbuf->data, rbuf->data_size, m)) return false;
+  if (!decode_message(rbuf->data, rbuf->data_size, m)) {
+    ++undecodable_;
+    return false;
+  }
+  const AnswerStamp stamp{static_cast<std::uint64_t>(m.boot_id), static_cast<std::uint64_t>(m.answer_sequence),
+                          m.unix_time_ns};
+  if (!freshness.accept(stamp)) {
+    ++stale_;
+    return false;
+  }
   into = std::move(m);
   return true;
 }
 
-}  // namespace
-
-StatusListener::StatusListener(lcm::LCM& lcm, bool telemetry) : lcm_(&lcm) {
+StatusListener::StatusListener(lcm::LCM& lcm, const PublicKey& controller_key, bool telemetry)
+    : lcm_(&lcm), controller_key_(controller_key) {
   status_sub_ = lcm_->subscribe(kStatusChannel, &StatusListener::on_status, this);
   if (status_sub_ == nullptr) throw std::runtime_error("cannot subscribe to the status channel");
   if (telemetry) {
@@ -39,15 +53,13 @@ StatusListener::~StatusListener() {
 }
 
 void StatusListener::on_status(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-  if (decode_into(rbuf, status_)) {
-    ++statuses_;
-  } else {
-    ++undecodable_;
-  }
+  if (!take(rbuf, status_freshness_, status_)) return;
+  ++statuses_;
+  if (awaited_nonce_ != 0 && static_cast<std::uint64_t>(status_->request_nonce) == awaited_nonce_) answered_ = status_;
 }
 
 void StatusListener::on_telemetry(const lcm::ReceiveBuffer* rbuf, const std::string&) {
-  if (!decode_into(rbuf, telemetry_)) ++undecodable_;
+  (void)take(rbuf, telemetry_freshness_, telemetry_);
 }
 
 std::optional<coweld_lcm::status_t> StatusListener::wait(double seconds) {
@@ -61,6 +73,33 @@ std::optional<coweld_lcm::status_t> StatusListener::wait(double seconds) {
       throw std::runtime_error("LCM receive failed");
   }
   return status_;
+}
+
+std::optional<coweld_lcm::status_t> StatusListener::request(double seconds) {
+  using Clock = std::chrono::steady_clock;
+  std::uint64_t nonce = 0;
+  while (nonce == 0) nonce = random_u64();
+  coweld_lcm::status_request_t r{};
+  r.nonce = static_cast<std::int64_t>(nonce);
+  awaited_nonce_ = nonce;
+  answered_.reset();
+  const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  auto next_send = Clock::now();
+  while (!answered_) {
+    const auto now = Clock::now();
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(deadline - now).count();
+    if (left <= 0) break;
+    if (now >= next_send) {
+      if (lcm_->publish(kStatusRequestChannel, &r) != 0) throw std::runtime_error("LCM publish of the status request failed");
+      next_send = now + std::chrono::milliseconds(250);
+    }
+    if (lcm_->handleTimeout(static_cast<int>(std::min<long long>(left, 20))) < 0)
+      throw std::runtime_error("LCM receive failed");
+  }
+  awaited_nonce_ = 0;
+  std::optional<coweld_lcm::status_t> got = std::move(answered_);
+  answered_.reset();
+  return got;
 }
 
 }  // namespace coweld::link
