@@ -3,6 +3,7 @@
 // the real binary, and `tools/flash --dry-run` / `tools/preflight` as a user runs them.
 #include "common/link/signing.hpp"
 #include "support/shell_run.hpp"
+#include "support/loopback_config.hpp"
 #include "support/temp_dir.hpp"
 #include "host/cli/busload_commands.hpp"
 #include "host/cli/cli_util.hpp"
@@ -214,7 +215,8 @@ TEST(PreflightTool, PrintsATableAndFailsOffBoard) {
   if (!fs::exists(fw)) GTEST_SKIP() << fw << " is not built";
   // The shipped config names host.pub and controller.key next to it: a copy with both keys.
   TempDir dir;
-  fs::copy_file(kSource / "data" / "controllers" / "paper-linux.yaml", dir.path() / "controller.yaml");
+  coweld::test::copy_with_loopback_sensors(kSource / "data" / "controllers" / "paper-linux.yaml",
+                                          dir.path() / "controller.yaml");
   std::ofstream(dir.path() / "host.pub") << std::string(64, 'a') << "\n";
   coweld::write_secret_key_file(dir.path() / "controller.key", coweld::generate_key_pair().secret_key);
   const ShellRun r = sh(preflight + " --no-service --fw " + quoted(fs::path(fw)) + " --config " + quoted(dir.path() / "controller.yaml"));

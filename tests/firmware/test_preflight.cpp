@@ -3,6 +3,7 @@
 // board: no PREEMPT_RT kernel, no AF_CAN), an F/T sensor that answers (board/sim's simulated
 // EtherDAQ sensor on loopback) and one that does not, and the real binary's table and exit.
 #include "support/shell_run.hpp"
+#include "support/loopback_config.hpp"
 #include "support/temp_dir.hpp"
 #include "board/linux/udp_datagram.hpp"
 #include "board/sim/sim_ft_server.hpp"
@@ -51,7 +52,7 @@ struct TempDir : coweld::test::TempDir {
 // The shipped board config with a key next to it, as tools/flash installs it.
 fs::path board_config(const TempDir& dir) {
   const fs::path cfg = dir.path() / "controller.yaml";
-  fs::copy_file(kSource / "data" / "controllers" / "paper-linux.yaml", cfg);
+  coweld::test::copy_with_loopback_sensors(kSource / "data" / "controllers" / "paper-linux.yaml", cfg);
   std::ofstream(dir.path() / "host.pub") << std::string(64, 'a') << "\n";
   // controller_secret_key_file: controller.key, the controller's own key (0600).
   write_secret_key_file(dir.path() / "controller.key", generate_key_pair().secret_key);
@@ -550,7 +551,7 @@ TEST(Preflight, ThisMachine) {
     EXPECT_EQ(can0.status, CheckStatus::kFail);
     EXPECT_TRUE(has(can0.detail, "no network interface can0")) << can0.detail;
   }
-  // 192.168.1.11 is no sensor of this machine.
+  // 127.0.0.11 (the config's 192.168.1.11 moved to loopback) answers nothing.
   EXPECT_EQ(rep.find("ft:robot1")->status, CheckStatus::kFail) << rep.find("ft:robot1")->detail;
   if (!kernel_is_rt() || !af_can_available()) {
     EXPECT_GT(rep.failed(), 0);
