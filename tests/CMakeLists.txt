@@ -125,6 +125,16 @@ string(APPEND coweld_label_script
 file(WRITE "${CMAKE_CURRENT_BINARY_DIR}/coweld_test_labels.cmake" "${coweld_label_script}")
 set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${CMAKE_CURRENT_BINARY_DIR}/coweld_test_labels.cmake")
 
+# The soak (tools/soak): the firmware on the sim board through the paper job again and again
+# with random faults, sampling memory, descriptors, ring fill and cycle times. Not a ctest test
+# (it runs for minutes); tools/soak builds and runs it, `tools/run test` for 2 minutes.
+add_executable(coweld_soak soak/soak.cpp)
+target_link_libraries(coweld_soak PRIVATE ${coweld_layer_libs_integration} GTest::gtest coweld_warnings)
+target_include_directories(coweld_soak PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
+add_dependencies(coweld_soak coweld_test_paper_job)
+target_compile_definitions(coweld_soak PRIVATE COWELD_PAPER_JOB="${COWELD_PAPER_JOB}"
+  COWELD_PAPER_CLEAR_LINUX_JOB="${COWELD_PAPER_CLEAR_LINUX_JOB}")
+
 if(COWELD_BUILD_BENCH)
   add_subdirectory(bench)
 endif()

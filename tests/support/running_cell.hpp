@@ -7,7 +7,7 @@
 #include "common/files/data_paths.hpp"
 #include "firmware/app/fw_config.hpp"
 #include "firmware/app/fw_runtime.hpp"
-#include "host/job/job_codec.hpp"
+#include "common/job/job_view.hpp"
 #include "support/paper_job.hpp"
 
 #include <gtest/gtest.h>
