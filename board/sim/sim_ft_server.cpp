@@ -167,6 +167,13 @@ void SimFtServer::emit(double t) {
   rec.ft_sequence = ft_sequence_;
   rec.status = faults_.status;
   rec.counts = counts_at(t);
+  if (frozen_) {
+    if (!have_frozen_counts_) {
+      frozen_counts_ = rec.counts;
+      have_frozen_counts_ = true;
+    }
+    rec.counts = frozen_counts_;
+  }
 
   std::size_t length = etherdaq::kRecordSize;
   if (corrupt_pending_) {

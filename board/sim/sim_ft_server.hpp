@@ -110,6 +110,12 @@ class SimFtServer {
   void set_drop_probability(double p);
   void halt() noexcept { halted_ = true; }
   void resume() noexcept { halted_ = false; }
+  /// A hung converter: records keep coming with fresh sequence numbers but every one carries
+  /// the counts of the last record before the freeze.
+  void freeze(bool frozen) noexcept {
+    frozen_ = frozen;
+    have_frozen_counts_ = false;
+  }
   void corrupt_next(FtCorruption kind) noexcept;
   /// Throws std::runtime_error for a scale <= 0, a rate < 0 or above 1 kHz.
   void set_faults(const SimFtFaults& faults);
@@ -143,6 +149,9 @@ class SimFtServer {
 
   bool streaming_ = false;
   bool halted_ = false;
+  bool frozen_ = false;
+  bool have_frozen_counts_ = false;
+  std::array<std::int32_t, 6> frozen_counts_{};
   bool biased_ = false;
   std::array<std::int64_t, 6> bias_counts_{};
   std::uint32_t period_ms_ = 1;

@@ -120,6 +120,9 @@ bool CellController::configure(char* why, std::size_t n) {
       ft = std::make_unique<FtSensorDriver>();
       FtDriverOptions opt;
       opt.timeout = config.period * 1.5;  // the first cycle without a sample is Held, the second Stale
+      // A converter that hung while the stream goes on: 0.1 s of records with six identical
+      // counts are refused, so the sensor goes stale and the F/T timeout stops the cell.
+      opt.frozen_time = 0.1;
       const FtResult res = ft->open(*rc.ft_link, rc.ft.address.c_str(), rc.ft.port, rc.ft.counts_per_force,
                                     rc.ft.counts_per_torque, rc.ft.rate, opt);
       if (res != FtResult::kOk) {

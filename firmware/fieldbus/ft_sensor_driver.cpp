@@ -79,6 +79,14 @@ FtResult FtSensorDriver::open(board::Datagram& link, const char* address, std::u
   options_ = options;
   max_force_counts_ = limit_counts(options.max_force, counts_per_force);
   max_torque_counts_ = limit_counts(options.max_torque, counts_per_torque);
+  // Records of frozen_time at the rate asked for, at least two (one repeat is chance).
+  frozen_limit_ = 0;
+  if (options.frozen_time > 0.0) {
+    const double n = std::ceil(std::min(options.frozen_time * rate_hz, 1e6));
+    frozen_limit_ = n < 2.0 ? 2u : static_cast<std::uint32_t>(n);
+  }
+  have_counts_ = false;
+  same_counts_ = 0;
   counters_ = FtCounters{};
   reading_ = FtReading{};
   reading_.status = FtStatus::kNoData;
@@ -111,6 +119,8 @@ FtResult FtSensorDriver::start() noexcept {
   streaming_ = true;
   have_sequence_ = false;
   have_sample_ = false;
+  have_counts_ = false;
+  same_counts_ = 0;
   reading_.wrench.setZero();
   reading_.status = FtStatus::kNoData;
   return FtResult::kOk;
@@ -161,6 +171,15 @@ FtSensorDriver::Verdict FtSensorDriver::check(std::size_t length, std::uint32_t&
     const std::int64_t c = record_.counts[i];
     if (limit > 0 && (c > limit || c < -limit)) {
       ++counters_.rejected_range;
+      return Verdict::kReject;
+    }
+  }
+  if (frozen_limit_ > 0) {
+    same_counts_ = have_counts_ && record_.counts == last_counts_ ? same_counts_ + 1 : 0;
+    last_counts_ = record_.counts;
+    have_counts_ = true;
+    if (same_counts_ >= frozen_limit_) {
+      ++counters_.rejected_frozen;
       return Verdict::kReject;
     }
   }

@@ -15,7 +15,11 @@
 //    -1000 <= d <= 0 (duplicate, reordered) is discarded; d < -1000 is a sensor that restarted
 //    its count, which the driver follows (counted as a resync);
 //  - status != 0: a sensor fault; the sample is discarded, the status latched;
-//  - range (optional): |F| or |T| per axis above the configured limit is implausible.
+//  - range (optional): |F| or |T| per axis above the configured limit is implausible;
+//  - frozen: a record whose six counts equal the previous record's, when that has gone on for
+//    `frozen_time` of records (at the configured rate), is refused. A live sensor's ADCs never
+//    repeat six channels exactly for long (their noise is several counts); a sensor whose
+//    converter hung but whose firmware still streams does, with fresh sequence numbers.
 // Accepted samples are summed in integer counts, so the mean of n samples is exact; the
 // wrench is mean counts / counts per unit [N, N m] in the sensor frame.
 //
@@ -64,6 +68,7 @@ struct FtDriverOptions {
   etherdaq::Filter filter = etherdaq::Filter::kNone;  // the sensor's low-pass
   double max_force = 0.0;                            // N per axis, 0 = no range check
   double max_torque = 0.0;                           // N m per axis, 0 = no range check
+  double frozen_time = 0.0;  // s of records with six identical counts before they are refused; 0 = no check
 };
 
 struct FtReading {
@@ -86,6 +91,7 @@ struct FtCounters {
   std::uint64_t rejected_size = 0;    // not 36 bytes
   std::uint64_t rejected_status = 0;  // status != 0
   std::uint64_t rejected_range = 0;   // outside the configured range
+  std::uint64_t rejected_frozen = 0;  // the same six counts for frozen_time and longer
   std::uint64_t socket_errors = 0;    // recv errors other than EAGAIN/EINTR (e.g. ECONNREFUSED)
   std::uint64_t poll_limit_hits = 0;  // polls that stopped at kMaxDatagramsPerPoll
   std::uint64_t stale_polls = 0;
@@ -150,6 +156,10 @@ class FtSensorDriver {
   bool have_sample_ = false;
   std::uint32_t last_sequence_ = 0;
   double last_fresh_time_ = 0.0;
+  std::array<std::int32_t, 6> last_counts_{};
+  bool have_counts_ = false;
+  std::uint32_t same_counts_ = 0;   // records in a row whose counts equal the one before
+  std::uint32_t frozen_limit_ = 0;  // that many in a row: frozen (0 = no check)
 
   etherdaq::Record record_{};
   alignas(8) std::array<std::uint8_t, 64> buffer_{};  // > 36 so an oversized datagram shows

@@ -454,6 +454,41 @@ TEST(FtSensorDriver, SequenceWrapAndReorder) {
 
 }
 
+// A hung converter behind a live stream: records with fresh sequence numbers and the same six
+// counts. frozen_time 0.1 s at 1 kHz: the 100th repeat and later are refused; one changed count
+// (a live sensor's noise) starts the count again.
+TEST(FtSensorDriver, RefusesASensorWhoseCountsFroze) {
+  RawSensor sensor;
+  board::UdpDatagram link;
+  FtSensorDriver d;
+  FtDriverOptions o;
+  o.frozen_time = 0.1;
+  ASSERT_EQ(d.open(link, "127.0.0.1", sensor.port(), 1.0, 1.0, 1000.0, o), FtResult::kOk);
+  const std::uint16_t to = d.local_port();
+  std::uint32_t seq = 1;
+  for (int i = 0; i < 100; ++i) sensor.send_record(to, seq++, 10);  // the first and 99 repeats
+  FtReading r = d.poll(0.0);
+  EXPECT_EQ(r.samples, 100u);
+  EXPECT_EQ(d.counters().rejected_frozen, 0u);
+  for (int i = 0; i < 5; ++i) sensor.send_record(to, seq++, 10);  // repeats 100..104
+  r = d.poll(0.005);
+  EXPECT_EQ(r.samples, 0u);
+  EXPECT_EQ(r.rejected, 5u);
+  EXPECT_EQ(d.counters().rejected_frozen, 5u);
+  sensor.send_record(to, seq++, 11);
+  sensor.send_record(to, seq++, 11);
+  r = d.poll(0.010);
+  EXPECT_EQ(r.samples, 2u) << "a changed count is a live sensor again";
+  EXPECT_EQ(r.wrench[0], 11.0);
+  // Without the option (the default) nothing is refused for repeating.
+  FtSensorDriver plain;
+  board::UdpDatagram link2;
+  ASSERT_EQ(plain.open(link2, "127.0.0.1", sensor.port(), 1.0, 1.0, 1000.0), FtResult::kOk);
+  for (int i = 0; i < 300; ++i) sensor.send_record(plain.local_port(), 1000u + static_cast<std::uint32_t>(i), 7);
+  EXPECT_EQ(plain.poll(0.0).samples, 256u);  // one poll reads at most kMaxDatagramsPerPoll
+  EXPECT_EQ(plain.counters().rejected_frozen, 0u);
+}
+
 TEST(FtSensorDriver, FollowsASensorThatRestartsItsCount) {
   RawSensor sensor;
   board::UdpDatagram link;

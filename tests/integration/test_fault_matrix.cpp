@@ -80,6 +80,9 @@ const FaultRow kFaultMatrix[] = {
     {.name = "ft_silent_in_weld", .fault = "robot1's F/T sensor stops streaming", .phase = State::kWeld,
      .after = 50, .inject = [](Cell& c) { c.board.ft_server(0)->halt(); }, .expect = State::kFault, .bound = 5,
      .kinds = K(FaultKind::kFtTimeout)},
+    {.name = "ft_frozen_in_weld", .fault = "robot2's F/T counts freeze while the records keep coming",
+     .phase = State::kWeld, .after = 50, .inject = [](Cell& c) { c.board.ft_server(1)->freeze(true); },
+     .expect = State::kFault, .bound = 30, .kinds = K(FaultKind::kFtTimeout)},
     {.name = "ft_error_status_in_weld", .fault = "robot2's F/T records carry an error status (0x400)",
      .phase = State::kWeld, .after = 50,
      .inject =
