@@ -23,6 +23,17 @@ std::size_t put_tag(std::uint8_t* p, std::string_view tag) noexcept {
   return tag.size();
 }
 
+std::size_t put_cell(std::uint8_t* p, const CellId& cell) noexcept {
+  std::memcpy(p, cell.bytes().data(), kCellIdSize);
+  return kCellIdSize;
+}
+
+CellId get_cell(const std::uint8_t* p) noexcept {
+  std::uint8_t wire[kCellIdSize];
+  std::memcpy(wire, p, kCellIdSize);
+  return CellId::from_wire(wire);
+}
+
 template <class T>
 std::uint8_t* put_be(std::uint8_t* p, T v) noexcept {
   using U = std::make_unsigned_t<T>;
@@ -40,20 +51,21 @@ T get_be(const std::uint8_t* p) noexcept {
   return static_cast<T>(v);
 }
 
-// job_chunk_t on the wire: fingerprint, upload_id, index, count, chunk_size, total_size,
+// job_chunk_t on the wire: fingerprint, cell_id[32], upload_id, index, count, chunk_size, total_size,
 // offset, crc32, size, data. Checked against the generated encoder in test_lcm_link.
-constexpr std::size_t kChunkHeaderSize = 8 + 8 + 4 + 4 + 4 + 8 + 8 + 4 + 4;  // 52
-// job_begin_t: fingerprint, upload_id, total_size, chunk_size, count, sequence, signature[64],
+constexpr std::size_t kChunkHeaderSize = 8 + kCellIdSize + 8 + 4 + 4 + 4 + 8 + 8 + 4 + 4;  // 84
+// job_begin_t: fingerprint, cell_id[32], upload_id, total_size, chunk_size, count, sequence, signature[64],
 // digests_size, digests. Also checked against the generated encoder in test_lcm_link.
-constexpr std::size_t kBeginHeaderSize = 8 + 8 + 8 + 4 + 4 + 8 + kSignatureSize + 4;  // 108
+constexpr std::size_t kBeginHeaderSize = 8 + kCellIdSize + 8 + 8 + 4 + 4 + 8 + kSignatureSize + 4;  // 140
 }  // namespace
 
-BeginMessage begin_message(std::uint64_t upload_id, std::uint64_t total_size,
+BeginMessage begin_message(const CellId& cell, std::uint64_t upload_id, std::uint64_t total_size,
                            std::uint32_t chunk_size, std::uint32_t count, std::uint64_t sequence,
                            const Digest& table) noexcept {
   BeginMessage m{};
   std::uint8_t* p = m.data();
   p += put_tag(p, kBeginTag);
+  p += put_cell(p, cell);
   p += put_le(p, upload_id);
   p += put_le(p, total_size);
   p += put_le(p, chunk_size);
@@ -71,12 +83,13 @@ ChunkDigest chunk_digest(std::span<const std::uint8_t> data) noexcept {
 
 Digest table_digest(std::span<const std::uint8_t> table) noexcept { return job_digest(table); }
 
-CommitMessage commit_message(std::uint64_t upload_id, std::uint64_t total_size,
+CommitMessage commit_message(const CellId& cell, std::uint64_t upload_id, std::uint64_t total_size,
                              std::uint32_t crc32, std::uint64_t sequence,
                              const Digest& digest) noexcept {
   CommitMessage m{};
   std::uint8_t* p = m.data();
   p += put_tag(p, kCommitTag);
+  p += put_cell(p, cell);
   p += put_le(p, upload_id);
   p += put_le(p, total_size);
   p += put_le(p, crc32);
@@ -85,11 +98,12 @@ CommitMessage commit_message(std::uint64_t upload_id, std::uint64_t total_size,
   return m;
 }
 
-CommandMessage command_message(std::uint8_t kind, std::uint64_t sequence,
+CommandMessage command_message(const CellId& cell, std::uint8_t kind, std::uint64_t sequence,
                                std::uint64_t upload_id) noexcept {
   CommandMessage m{};
   std::uint8_t* p = m.data();
   p += put_tag(p, kCommandTag);
+  p += put_cell(p, cell);
   p += put_le(p, kind);
   p += put_le(p, sequence);
   put_le(p, upload_id);
@@ -113,6 +127,8 @@ DecodeStatus decode_chunk(std::span<const std::uint8_t> raw, ChunkView& out) noe
     return DecodeStatus::kWrongType;
   if (raw.size() < kChunkHeaderSize) return DecodeStatus::kTruncated;
   p += 8;
+  out.cell = get_cell(p);
+  p += kCellIdSize;
   out.upload_id = get_be<std::uint64_t>(p);
   out.index = get_be<std::uint32_t>(p + 8);
   out.count = get_be<std::uint32_t>(p + 12);
@@ -136,6 +152,8 @@ DecodeStatus decode_begin(std::span<const std::uint8_t> raw, BeginView& out) noe
     return DecodeStatus::kWrongType;
   if (raw.size() < kBeginHeaderSize) return DecodeStatus::kTruncated;
   p += 8;
+  out.cell = get_cell(p);
+  p += kCellIdSize;
   out.upload_id = get_be<std::uint64_t>(p);
   out.total_size = get_be<std::uint64_t>(p + 8);
   out.chunk_size = get_be<std::uint32_t>(p + 16);
@@ -159,6 +177,7 @@ void encode_chunk(const ChunkView& c, std::vector<std::uint8_t>& out) {
   out.resize(kChunkHeaderSize + c.data.size());
   std::uint8_t* p = out.data();
   p = put_be(p, coweld_lcm::job_chunk_t::getHash());
+  p += put_cell(p, c.cell);
   p = put_be(p, c.upload_id);
   p = put_be(p, c.index);
   p = put_be(p, c.count);

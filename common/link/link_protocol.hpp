@@ -31,8 +31,13 @@
 // repeats (the commit is fresh because it must name the upload begun with that number).
 //
 // Signed messages start with a type tag so that a signature for one kind of message can never
-// be passed off as another. Integers are little-endian.
+// be passed off as another, then the cell id (cell_id.hpp, 32 bytes) so that a message signed
+// for one cell never verifies on another. Integers are little-endian.
+//
+// Several cells on one group: every message carries its cell id as its first field; the link
+// server of each controller drops (and counts) what is for another cell before anything else.
 
+#include "common/link/cell_id.hpp"
 #include "common/link/signing.hpp"
 
 #include <array>
@@ -64,20 +69,20 @@ inline constexpr std::size_t kChunkDigestSize = 16;
 /// Missing chunk indices one ack lists (job_ack_t.MAX_MISSING).
 inline constexpr std::size_t kAckMaxMissing = 256;
 
-inline constexpr std::string_view kBeginTag = "coweld/begin/v1";
-inline constexpr std::string_view kCommitTag = "coweld/commit/v1";
-inline constexpr std::string_view kCommandTag = "coweld/command/v1";
-inline constexpr std::size_t kBeginMessageSize = 15 + 8 + 8 + 4 + 4 + 8 + kDigestSize;  // 79
-inline constexpr std::size_t kCommitMessageSize = 16 + 8 + 8 + 4 + 8 + kDigestSize;  // 76
-inline constexpr std::size_t kCommandMessageSize = 17 + 1 + 8 + 8;                  // 34
+inline constexpr std::string_view kBeginTag = "coweld/begin/v2";
+inline constexpr std::string_view kCommitTag = "coweld/commit/v2";
+inline constexpr std::string_view kCommandTag = "coweld/command/v2";
+inline constexpr std::size_t kBeginMessageSize = 15 + kCellIdSize + 8 + 8 + 4 + 4 + 8 + kDigestSize;  // 111
+inline constexpr std::size_t kCommitMessageSize = 16 + kCellIdSize + 8 + 8 + 4 + 8 + kDigestSize;  // 108
+inline constexpr std::size_t kCommandMessageSize = 17 + kCellIdSize + 1 + 8 + 8;                  // 66
 
 using BeginMessage = std::array<std::uint8_t, kBeginMessageSize>;
 using CommitMessage = std::array<std::uint8_t, kCommitMessageSize>;
 using ChunkDigest = std::array<std::uint8_t, kChunkDigestSize>;
 
-/// What an upload begin's signature covers: tag, upload_id, total_size, chunk_size, count,
+/// What an upload begin's signature covers: tag, cell id, upload_id, total_size, chunk_size, count,
 /// sequence, then the BLAKE2b-256 of the digest table (table_digest()).
-BeginMessage begin_message(std::uint64_t upload_id, std::uint64_t total_size,
+BeginMessage begin_message(const CellId& cell, std::uint64_t upload_id, std::uint64_t total_size,
                            std::uint32_t chunk_size, std::uint32_t count, std::uint64_t sequence,
                            const Digest& table_digest) noexcept;
 
@@ -89,18 +94,19 @@ ChunkDigest chunk_digest(std::span<const std::uint8_t> data) noexcept;
 Digest table_digest(std::span<const std::uint8_t> table) noexcept;
 using CommandMessage = std::array<std::uint8_t, kCommandMessageSize>;
 
-/// What a job commit's signature covers: tag, upload_id, total_size, crc32, sequence, then
+/// What a job commit's signature covers: tag, cell id, upload_id, total_size, crc32, sequence, then
 /// the BLAKE2b-256 digest of the whole job file (signing.hpp job_digest).
-CommitMessage commit_message(std::uint64_t upload_id, std::uint64_t total_size,
+CommitMessage commit_message(const CellId& cell, std::uint64_t upload_id, std::uint64_t total_size,
                              std::uint32_t crc32, std::uint64_t sequence,
                              const Digest& digest) noexcept;
 
-/// What a command's signature covers: tag, kind (command_t KIND value), sequence, upload_id.
-CommandMessage command_message(std::uint8_t kind, std::uint64_t sequence,
+/// What a command's signature covers: tag, cell id, kind (command_t KIND value), sequence, upload_id.
+CommandMessage command_message(const CellId& cell, std::uint8_t kind, std::uint64_t sequence,
                                std::uint64_t upload_id) noexcept;
 
 /// A job_chunk_t read in place: `data` points into the received LCM buffer.
 struct ChunkView {
+  CellId cell;
   std::uint64_t upload_id = 0;
   std::uint32_t index = 0;
   std::uint32_t count = 0;
@@ -113,6 +119,7 @@ struct ChunkView {
 
 /// A job_begin_t read in place: `digests` (16 bytes per chunk) points into the LCM buffer.
 struct BeginView {
+  CellId cell;
   std::uint64_t upload_id = 0;
   std::uint64_t total_size = 0;
   std::uint32_t chunk_size = 0;

@@ -628,9 +628,30 @@ FwIoConfig read_io(const YamlValue& io, const std::vector<FwRobotConfig>& robots
   return c;
 }
 
+// The controller's cell on the link (common/link/cell_id.hpp). Without the key, the config's
+// name: it already names this controller's configuration, so an existing file keeps working
+// and two controllers get different ids exactly when their files already differ in name.
+link::CellId read_cell_id(const YamlValue& root) {
+  link::CellId id;
+  if (const auto v = root.find("cell_id")) {
+    const std::string text = v->text();
+    const link::CellIdError e = link::CellId::parse(text, id);
+    if (e != link::CellIdError::kOk) v->fail("cell id '" + text + "' " + link::to_string(e));
+    return id;
+  }
+  const YamlValue name = root.at("name");
+  const std::string text = name.text();
+  const link::CellIdError e = link::CellId::parse(text, id);
+  if (e != link::CellIdError::kOk) {
+    name.fail("the name '" + text + "' is the cell id when 'cell_id' is not given, and it " + link::to_string(e) +
+              ": give 'cell_id' (1..32 characters of a-z, 0-9 and '-')");
+  }
+  return id;
+}
+
 FwConfig read(const fs::path& file, bool check_load, bool read_key_file) {
   const YamlValue root = YamlValue::load_file(file, "controller");
-  root.allow_keys({"format", "name", "period", "overrun_limit", "lcm_url", "host_public_key",
+  root.allow_keys({"format", "name", "cell_id", "period", "overrun_limit", "lcm_url", "host_public_key",
                    "host_public_key_file", "controller_secret_key_file", "job_capacity_mb",
                    "telemetry_decimation", "rt",
                    "bus_load_limit", "safety", "robots", "sim", "io"});
@@ -639,6 +660,7 @@ FwConfig read(const fs::path& file, bool check_load, bool read_key_file) {
   FwConfig c;
   c.file = file;
   c.name = root.at("name").text();
+  c.cell_id = read_cell_id(root);
   if (const auto v = root.find("period")) {
     // At least the job format's shortest period: every timeout below is a count of cycles
     // (cycles_for), and a period of 1e-12 s made those counts overflow.

@@ -17,6 +17,8 @@
 // Example (data/controllers/paper-sim.yaml is the shipped one):
 //   format: coweld-fw/1
 //   name: paper-sim
+//   cell_id: paper-sim             # the cell on the link (1..32 of a-z 0-9 -); default: name.
+//                                  #   The controller acts only on messages for it.
 //   period: 0.005                  # s; 0.002, 0.004 and 0.005 are supported
 //   overrun_limit: 3               # overruns in a row -> E-stop
 //   lcm_url: memq://               # udpm://239.255.76.67:7667?ttl=0 on a real network
@@ -92,6 +94,7 @@
 //       collision.robot1: {bit: 4, invert: true}   # optional, per robot
 
 #include "common/fieldbus/can_bus_load.hpp"
+#include "common/link/cell_id.hpp"
 #include "common/link/signing.hpp"
 #include "common/fieldbus/drive_setup.hpp"
 #include "common/fieldbus/etherdaq_protocol.hpp"
@@ -182,6 +185,9 @@ struct FwIoConfig {
 struct FwConfig {
   std::filesystem::path file;  // where it was read from (for messages)
   std::string name;
+  /// The cell on the link (common/link/cell_id.hpp): the controller acts only on messages for
+  /// it. Key `cell_id`; without it, `name` (which must then be a valid cell id).
+  link::CellId cell_id;
   double period = 0.005;
   std::uint32_t overrun_limit = 3;
   std::string lcm_url = "memq://";

@@ -324,6 +324,7 @@ int run_controller(const Args& a, const coweld::fw::FwConfig& config) {
     FwRuntime rt(config, ro);
     CommsOptions co;
     co.lcm_url = config.lcm_url;
+    co.cell_id = config.cell_id;
     co.host_key = *config.host_public_key;
     co.controller_key = *config.controller_secret_key;
     co.telemetry_decimation = config.telemetry_decimation;
@@ -352,8 +353,9 @@ int run_controller(const Args& a, const coweld::fw::FwConfig& config) {
     }
     if (!ctx.report.empty()) std::cout << ctx.report << std::flush;
     comms.start();
-    std::printf("coweld-fw: %s board, %s, period %.1f ms, lcm %s: running\n", a.board.c_str(), config.name.c_str(),
-                config.period * 1e3, config.lcm_url.c_str());
+    std::printf("coweld-fw: %s board, %s, cell %s, period %.1f ms, lcm %s: running\n", a.board.c_str(),
+                config.name.c_str(), std::string(config.cell_id.name()).c_str(), config.period * 1e3,
+                config.lcm_url.c_str());
     std::fflush(stdout);
     const auto t0 = std::chrono::steady_clock::now();
     while (!g_stop.load()) {

@@ -22,6 +22,7 @@ const char* to_string(CommandVerdict v) noexcept {
 
 CommandView to_command_view(const coweld_lcm::command_t& m) noexcept {
   CommandView c;
+  c.cell = link::CellId::from_wire(m.cell_id);
   c.kind = m.kind;
   c.sequence = static_cast<std::uint64_t>(m.sequence);
   c.upload_id = static_cast<std::uint64_t>(m.upload_id);
@@ -51,7 +52,7 @@ CommandCheck CommandVerifier::check(const CommandView& c) noexcept {
     return refuse(CommandVerdict::kUnsigned);
   }
   const link::CommandMessage m =
-      link::command_message(static_cast<std::uint8_t>(c.kind), c.sequence, c.upload_id);
+      link::command_message(c.cell, static_cast<std::uint8_t>(c.kind), c.sequence, c.upload_id);
   if (!verify(m, c.signature, key_)) {
     ++counters_.forged;
     return refuse(CommandVerdict::kForged);

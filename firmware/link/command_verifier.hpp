@@ -7,6 +7,7 @@
 //
 // noexcept and allocation-free (comms thread). Not thread-safe.
 
+#include "common/link/cell_id.hpp"
 #include "common/link/signing.hpp"
 #include "common/link/controller_api.hpp"
 #include "firmware/link/link_counters.hpp"
@@ -43,6 +44,7 @@ struct CommandCheck {
 
 /// A command_t's fields.
 struct CommandView {
+  link::CellId cell;  // checked against the controller's by the link server, signed
   std::int8_t kind = 0;  // command_t KIND value
   std::uint64_t sequence = 0;
   std::uint64_t upload_id = 0;

@@ -44,6 +44,9 @@ CommsThread::CommsThread(const CommsOptions& options, CellController& controller
   if (options.controller_key == SecretKey{})
     throw std::runtime_error("no controller secret key (controller_secret_key_file, or --controller-secret-key): "
                              "the controller's answers could not be signed, and the host trusts no other");
+  if (options.cell_id.empty())
+    throw std::runtime_error("no cell id (the configuration's cell_id): several cells may share the network, "
+                             "and the controller acts only on messages for its own");
   lcm_ = std::make_unique<lcm::LCM>(options.lcm_url);
   if (!lcm_->good()) throw std::runtime_error("LCM: cannot open '" + options.lcm_url + "'");
   if (options.replay_file.empty() && !options.no_replay_state)
@@ -74,7 +77,7 @@ CommsThread::CommsThread(const CommsOptions& options, CellController& controller
   verifier_ = std::make_unique<CommandVerifier>(options.host_key, guard_);
   signer_ = std::make_unique<AnswerSigner>(options.controller_key, random_u64());
   options_.controller_key = SecretKey{};  // the signer holds the one copy kept
-  server_ = std::make_unique<LinkServer>(*lcm_, *receiver_, *verifier_, *signer_, options.link);
+  server_ = std::make_unique<LinkServer>(*lcm_, options.cell_id, *receiver_, *verifier_, *signer_, options.link);
   server_->on_accept([this](JobReceiver& r, char* why, std::size_t n) { return on_accept(r, why, n); });
   server_->on_command([this](const CommandCheck& c) { on_command(c); });
   server_->on_status_request([this](std::uint64_t nonce) { pending_nonce_ = nonce; });  // the latest

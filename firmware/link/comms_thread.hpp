@@ -42,6 +42,9 @@ namespace coweld::fw {
 
 struct CommsOptions {
   std::string lcm_url = "memq://";
+  /// The controller's cell (fw_config cell_id): it acts only on messages for it, and every
+  /// answer carries it. Required (an empty id is refused at construction).
+  link::CellId cell_id{};
   PublicKey host_key{};
   /// The controller's own secret key: every answer is signed with it. Required (an all-zero
   /// key is refused at construction).

@@ -57,6 +57,7 @@ const char* to_string(BeginStatus s) noexcept {
 
 CommitView to_commit_view(const coweld_lcm::job_commit_t& m) noexcept {
   CommitView c;
+  c.cell = link::CellId::from_wire(m.cell_id);
   c.upload_id = static_cast<std::uint64_t>(m.upload_id);
   c.total_size = static_cast<std::uint64_t>(m.total_size);
   c.crc32 = static_cast<std::uint32_t>(m.crc32);
@@ -191,7 +192,7 @@ void JobReceiver::refuse_begin(const link::BeginView& b, UploadAck& ack) const n
 // they were.
 BeginStatus JobReceiver::on_begin(const link::BeginView& b, UploadAck& ack) noexcept {
   const Digest table = link::table_digest(b.digests);
-  const link::BeginMessage message = link::begin_message(b.upload_id, b.total_size,
+  const link::BeginMessage message = link::begin_message(b.cell, b.upload_id, b.total_size,
                                                          b.chunk_size, b.count, b.sequence, table);
   if (!verify(message, b.signature, key_)) {
     ++counters_.forged;
@@ -368,7 +369,7 @@ bool JobReceiver::decide(const CommitView& commit, UploadAck& ack) noexcept {
     return unverified();
   }
   const link::CommitMessage message = link::commit_message(
-      commit.upload_id, commit.total_size, commit.crc32, commit.sequence, job_digest(bytes));
+      commit.cell, commit.upload_id, commit.total_size, commit.crc32, commit.sequence, job_digest(bytes));
   if (!verify(message, commit.signature, key_)) {
     problem("signature: the commit (sequence %llu) does not verify with the host key "
             "(not answered)",

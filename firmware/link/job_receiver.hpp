@@ -80,6 +80,7 @@ struct UploadAck {
 
 /// A job_commit_t's fields (unsigned).
 struct CommitView {
+  link::CellId cell;  // checked against the controller's by the link server, signed
   std::uint64_t upload_id = 0;
   std::uint64_t total_size = 0;
   std::uint32_t crc32 = 0;

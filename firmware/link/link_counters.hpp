@@ -16,6 +16,7 @@ struct LinkCounters {
   std::uint64_t duplicate_chunks = 0;   // chunk already held (ignored, not an error)
   std::uint64_t foreign_chunks = 0;     // chunk of no begun upload (other upload_id, or no begin)
   std::uint64_t digest_mismatch = 0;    // chunk whose data is not the begin's digest (also bad)
+  std::uint64_t foreign_cell = 0;       // any message for another cell (not acted on)
 
   LinkCounters& operator+=(const LinkCounters& o) noexcept {
     unsigned_messages += o.unsigned_messages;
@@ -26,6 +27,7 @@ struct LinkCounters {
     duplicate_chunks += o.duplicate_chunks;
     foreign_chunks += o.foreign_chunks;
     digest_mismatch += o.digest_mismatch;
+    foreign_cell += o.foreign_cell;
     return *this;
   }
 };

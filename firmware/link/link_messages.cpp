@@ -78,6 +78,7 @@ void to_lcm(const ControllerStatus& s, const LinkCounters& link, coweld_lcm::sta
   out.link_bad_chunks = i64(link.bad_chunks);
   out.link_foreign_chunks = i64(link.foreign_chunks);
   out.link_digest_mismatch = i64(link.digest_mismatch);
+  out.link_foreign_cell = i64(link.foreign_cell);
   out.request_nonce = 0;  // the comms thread's, when it answers a status request
 }
 

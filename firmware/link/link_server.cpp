@@ -15,9 +15,10 @@
 
 namespace coweld::fw {
 
-LinkServer::LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier,
-                       AnswerSigner& signer, Options options)
+LinkServer::LinkServer(lcm::LCM& lcm, const link::CellId& cell, JobReceiver& receiver,
+                       CommandVerifier& verifier, AnswerSigner& signer, Options options)
     : lcm_(&lcm),
+      cell_(cell),
       receiver_(&receiver),
       verifier_(&verifier),
       signer_(&signer),
@@ -41,8 +42,15 @@ LinkServer::~LinkServer() {
 
 int LinkServer::handle(int timeout_ms) { return lcm_->handleTimeout(timeout_ms); }
 
+bool LinkServer::mine(const link::CellId& wire) noexcept {
+  if (wire == cell_) return true;
+  ++decode_counters_.foreign_cell;
+  return false;
+}
+
 template <class M>
 void LinkServer::publish_signed(const char* channel, M& m) {
+  cell_.to_wire(m.cell_id);
   const std::span<const std::uint8_t> bytes = signer_->seal(m);
   if (bytes.empty()) return;
   lcm_->publish(channel, bytes.data(), static_cast<unsigned>(bytes.size()));
@@ -68,6 +76,7 @@ void LinkServer::handle_begin(const lcm::ReceiveBuffer* rbuf, const std::string&
     ++decode_counters_.truncated;
     return;
   }
+  if (!mine(begin.cell)) return;
   // A begin that does not verify gets no answer (counted by the receiver): see
   // link_protocol.hpp, only what the host signed is answered. Nor does a genuine begin whose
   // sequence is used up (a replay, counted): its host is long done with it, and a refusal
@@ -94,6 +103,7 @@ void LinkServer::handle_chunk(const lcm::ReceiveBuffer* rbuf, const std::string&
     ++decode_counters_.truncated;
     return;
   }
+  if (!mine(chunk.cell)) return;
   if (receiver_->on_chunk(chunk) == ChunkStatus::kCompleted) {
     receiver_->make_ack(ack_);
     send_ack(begin_request_);  // answers no request: bound to the upload's begin
@@ -108,6 +118,7 @@ void LinkServer::handle_commit(const lcm::ReceiveBuffer* rbuf, const std::string
     return;
   }
   const CommitView commit = to_commit_view(commit_msg_);
+  if (!mine(commit.cell)) return;
   const Digest request = link::request_digest(
       std::span<const std::uint8_t>(static_cast<const std::uint8_t*>(rbuf->data), rbuf->data_size));
   // The host repeats a commit whose verdict ack it lost; the receiver may have been rebound
@@ -145,11 +156,13 @@ void LinkServer::handle_command(const lcm::ReceiveBuffer* rbuf, const std::strin
     ++decode_counters_.truncated;
     return;
   }
-  const CommandCheck check = verifier_->check(to_command_view(command_msg_));
+  const CommandView view = to_command_view(command_msg_);
+  if (!mine(view.cell)) return;  // not even a stop: another cell's stop is that cell's
+  const CommandCheck check = verifier_->check(view);
   if (command_handler_) command_handler_(check);
 }
 
-// status_request_t is all fixed-size: the generated decoder reads 16 bytes and never
+// status_request_t is all fixed-size: the generated decoder reads 48 bytes and never
 // allocates or throws; anything else than exactly one message is counted and dropped.
 void LinkServer::handle_status_request(const lcm::ReceiveBuffer* rbuf, const std::string&) {
   if (status_request_msg_.decode(rbuf->data, 0, static_cast<int>(rbuf->data_size)) !=
@@ -157,6 +170,9 @@ void LinkServer::handle_status_request(const lcm::ReceiveBuffer* rbuf, const std
     ++decode_counters_.truncated;
     return;
   }
+  // No cell id: a request to every controller on the group (not counted as foreign).
+  const link::CellId asked = link::CellId::from_wire(status_request_msg_.cell_id);
+  if (!asked.empty() && !mine(asked)) return;
   if (status_request_msg_.nonce == 0) return;  // "no request": the periodic statuses' value
   if (status_request_handler_) status_request_handler_(static_cast<std::uint64_t>(status_request_msg_.nonce));
 }

@@ -21,10 +21,18 @@
 // caller answers with a signed status carrying it, which proves the status newer than the
 // request.
 //
+// Several cells on one group (cell_id.hpp): the server belongs to one cell. Every message
+// whose cell_id is not that cell's is counted (LinkCounters::foreign_cell) and dropped before
+// it is decoded further, verified or answered: it is another controller's business, and not
+// one of this controller's refusals. A status request with no cell id (all zeros) is answered
+// by every controller (`coweld status --all`). Every answer carries the cell id, inside the
+// signature.
+//
 // Loss injection for tests: a seeded fraction of incoming chunks and of outgoing acks is
 // dropped on purpose.
 
 #include "common/rt/loss_injector.hpp"
+#include "common/link/cell_id.hpp"
 #include "common/link/signing.hpp"
 #include "firmware/link/answer_signer.hpp"
 #include "firmware/link/command_verifier.hpp"
@@ -78,11 +86,13 @@ class LinkServer {
   /// publishes a status carrying it (comms_thread.hpp rate-limits the answers).
   using StatusRequestHandler = std::function<void(std::uint64_t nonce)>;
 
-  /// Subscribes on `lcm` (which must outlive this). receiver, verifier and signer likewise.
-  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, AnswerSigner& signer,
-             Options options);
-  LinkServer(lcm::LCM& lcm, JobReceiver& receiver, CommandVerifier& verifier, AnswerSigner& signer)
-      : LinkServer(lcm, receiver, verifier, signer, Options{}) {}
+  /// Subscribes on `lcm` (which must outlive this) for the cell `cell` (a valid, non-empty
+  /// id: the caller checked it). receiver, verifier and signer must outlive this too.
+  LinkServer(lcm::LCM& lcm, const link::CellId& cell, JobReceiver& receiver,
+             CommandVerifier& verifier, AnswerSigner& signer, Options options);
+  LinkServer(lcm::LCM& lcm, const link::CellId& cell, JobReceiver& receiver,
+             CommandVerifier& verifier, AnswerSigner& signer)
+      : LinkServer(lcm, cell, receiver, verifier, signer, Options{}) {}
   ~LinkServer();
   LinkServer(const LinkServer&) = delete;
   LinkServer& operator=(const LinkServer&) = delete;
@@ -112,11 +122,14 @@ class LinkServer {
   void handle_status_request(const lcm::ReceiveBuffer* rbuf, const std::string& channel);
   /// ack_ as a signed job_ack_t answering the request whose request_digest is `request`.
   void send_ack(const Digest& request);
-  /// Publishes the signed bytes of `m` on `channel`.
+  /// True when `wire` is this controller's cell; else counts a foreign message.
+  bool mine(const link::CellId& wire) noexcept;
+  /// Publishes the signed bytes of `m` (its cell_id set to this cell's) on `channel`.
   template <class M>
   void publish_signed(const char* channel, M& m);
 
   lcm::LCM* lcm_;
+  link::CellId cell_;
   JobReceiver* receiver_;
   CommandVerifier* verifier_;
   AnswerSigner* signer_;

@@ -110,6 +110,7 @@ ControllerSummary read_controller_summary(const std::string& file) {
   ControllerSummary s;
   s.file = config.file.string();
   s.name = config.name;
+  s.cell_id = std::string(config.cell_id.name());
   s.period = config.period;
   for (const auto& r : config.robots) {
     s.robot_names.push_back(r.name);

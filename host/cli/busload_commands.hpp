@@ -24,7 +24,8 @@ bool run_busload(const BusloadOptions& options, std::ostream& out);
 
 void add_busload_commands(CLI::App& app);
 
-/// A controller configuration as `coweld plan --controller FILE` uses it, read by the
+/// A controller configuration as `coweld plan --controller FILE` (and the link commands'
+/// --controller, for its cell id) use it, read by the
 /// firmware's own reader (fw::read_fw_config_for_host: every check but the bus
 /// load, which is the board's business, and without opening the key file the controller
 /// holds). Here because host/ reaches firmware/ only through
@@ -33,6 +34,7 @@ void add_busload_commands(CLI::App& app);
 struct ControllerSummary {
   std::string file;
   std::string name;
+  std::string cell_id;                    // its cell on the link (cell_id, or the name)
   double period = 0.0;                    // s
   std::vector<std::string> robot_names;   // in the configuration's order
   std::vector<std::string> robot_models;  // the robot files' model names, same order

@@ -3,11 +3,14 @@
 #include "common/fieldbus/can_bus_state.hpp"
 #include "common/files/bounded_file.hpp"
 #include "common/job/job_view.hpp"
+#include "common/link/cell_id.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
 #include "common/link/cell_state.hpp"
 #include "host/cli/cli_util.hpp"
 #include "host/demo/demo_runner.hpp"
+#include "host/cli/busload_commands.hpp"
+#include "host/link/cell_survey.hpp"
 #include "host/link/command_sender.hpp"
 #include "host/link/job_uploader.hpp"
 #include "host/link/log_recorder.hpp"
@@ -59,6 +62,52 @@ PublicKey controller_key(const std::string& file, const std::string& command) {
   return read_public_key_file(file);
 }
 
+/// Where a link command finds its cell: --cell-id, or the cell_id of the controller
+/// configuration --controller names. Several cells may share the group, so there is no
+/// default: a command for the wrong physical cell is the one mistake the cell id is there to
+/// prevent (the job's cell name names a layout, which several cells may weld).
+struct CellFlags {
+  std::string cell_id;
+  std::string controller_config;
+};
+
+void add_cell_flags(CLI::App* c, CellFlags& f) {
+  c->add_option("--cell-id", f.cell_id,
+                "The cell on the link (its controller configuration's cell_id, 1..32 of a-z 0-9 -): only its "
+                "controller acts on this, only its answers are taken");
+  c->add_option("--controller", f.controller_config,
+                "Take the cell id from this controller configuration (its cell_id, or its name)");
+}
+
+link::CellId resolve_cell(const CellFlags& f, const std::string& command) {
+  link::CellId id;
+  if (!f.cell_id.empty()) {
+    const link::CellIdError e = link::CellId::parse(f.cell_id, id);
+    if (e != link::CellIdError::kOk) throw UsageError("--cell-id '" + f.cell_id + "' " + link::to_string(e));
+  }
+  if (!f.controller_config.empty()) {
+    const ControllerSummary config = read_controller_summary(f.controller_config);
+    link::CellId from_config;
+    (void)link::CellId::parse(config.cell_id, from_config);  // the reader checked it
+    if (!f.cell_id.empty() && !(from_config == id)) {
+      throw UsageError("--cell-id " + f.cell_id + " and --controller " + f.controller_config + " (cell " +
+                       config.cell_id + ") contradict each other");
+    }
+    id = from_config;
+  }
+  if (id.empty()) {
+    throw UsageError(command + " needs the cell: --cell-id ID or --controller CONFIG (several cells may share the "
+                     "network; only the controller of that cell acts on it)");
+  }
+  return id;
+}
+
+/// "; also heard 3 answers of other cells" (not an error: other controllers on the group).
+std::string foreign_text(std::uint64_t foreign) {
+  if (foreign == 0) return "";
+  return "; ignored " + std::to_string(foreign) + " answer(s) of other cells on the group";
+}
+
 /// "; ignored 2 forged and 1 replayed answers" when the listener or uploader ignored any.
 std::string ignored_text(std::uint64_t forged, std::uint64_t stale) {
   if (forged == 0 && stale == 0) return "";
@@ -70,15 +119,17 @@ struct StatusWait {
   std::optional<coweld_lcm::status_t> status;
   std::uint64_t forged = 0;
   std::uint64_t stale = 0;
+  std::uint64_t foreign = 0;
 };
 
 /// The controller's status now: asked for with a fresh nonce, so a replayed one is never taken.
-StatusWait wait_status(lcm::LCM& l, const PublicKey& key, double seconds) {
-  link::StatusListener listener(l, key);
+StatusWait wait_status(lcm::LCM& l, const link::CellId& cell, const PublicKey& key, double seconds) {
+  link::StatusListener listener(l, cell, key);
   StatusWait w;
   w.status = listener.request(seconds);
   w.forged = listener.forged();
   w.stale = listener.stale();
+  w.foreign = listener.foreign();
   return w;
 }
 
@@ -103,7 +154,8 @@ nlohmann::json can_json(const coweld_lcm::status_t& s) {
 }
 
 nlohmann::json status_json(const coweld_lcm::status_t& s) {
-  return {{"state", s.state_name},
+  return {{"cell_id", std::string(link::CellId::from_wire(s.cell_id).name())},
+          {"state", s.state_name},
           {"fault", s.fault_kind != 0 ? s.fault_text : ""},
           {"cycle", s.cycle},
           {"job_time_s", s.job_time},
@@ -123,6 +175,7 @@ nlohmann::json status_json(const coweld_lcm::status_t& s) {
           {"link_bad_chunks", s.link_bad_chunks},
           {"link_foreign_chunks", s.link_foreign_chunks},
           {"link_digest_mismatch", s.link_digest_mismatch},
+          {"link_foreign_cell", s.link_foreign_cell},
           {"boot_id", s.boot_id},
           {"answer_sequence", s.answer_sequence},
           {"controller_unix_time_ns", s.unix_time_ns},
@@ -130,7 +183,7 @@ nlohmann::json status_json(const coweld_lcm::status_t& s) {
 }
 
 void print_status(const coweld_lcm::status_t& s) {
-  std::cout << "state " << s.state_name;
+  std::cout << "cell " << link::CellId::from_wire(s.cell_id).name() << ": state " << s.state_name;
   if (s.fault_kind != 0) std::cout << " (" << s.fault_text << ")";
   std::cout << ", job " << fixed(s.job_time, 2) << " / " << fixed(s.job_duration, 2) << " s, cycle " << s.cycle
             << ", latency p99 " << fixed(s.latency_p99_ns * 1e-3, 1) << " us, overruns " << s.overruns
@@ -142,7 +195,8 @@ void print_status(const coweld_lcm::status_t& s) {
   // begun upload, chunks refused (of them: not matching their digest).
   std::cout << "\n  link refused: forged " << s.link_forged << ", replayed " << s.link_replayed << ", unsigned "
             << s.link_unsigned << ", undecodable " << s.link_truncated << ", foreign chunks " << s.link_foreign_chunks
-            << ", bad chunks " << s.link_bad_chunks << " (digest mismatch " << s.link_digest_mismatch << ")\n";
+            << ", bad chunks " << s.link_bad_chunks << " (digest mismatch " << s.link_digest_mismatch << ")"
+            << "; for other cells (ignored) " << s.link_foreign_cell << "\n";
 }
 
 volatile std::sig_atomic_t g_interrupted = 0;
@@ -179,6 +233,7 @@ struct UploadOpts {
   std::string job;
   std::string key;
   std::string controller_key;
+  CellFlags cell;
   std::string url = kDefaultUrl;
   std::size_t chunk_size = 64u * 1024u;
   double timeout = 2.0;
@@ -187,6 +242,7 @@ struct UploadOpts {
 };
 
 int upload(const UploadOpts& o) {
+  const link::CellId cell = resolve_cell(o.cell, "upload");
   const PublicKey ck = controller_key(o.controller_key, "upload");
   const std::vector<std::uint8_t> bytes = read_binary_file(o.job, kJobMaxFileSize, "job file");
   JobView view;
@@ -203,24 +259,26 @@ int upload(const UploadOpts& o) {
     uo.resume = true;
   }
   uo.progress = [&](const link::UploadProgress&) {};
-  link::JobUploader up(*l, sk, ck, uo);
+  link::JobUploader up(*l, cell, sk, ck, uo);
   const link::UploadResult r = up.upload(bytes, seq.next());
   if (o.json) {
     std::cout << nlohmann::json{{"accepted", r.accepted()},  {"reason", r.reason},         {"upload_id", r.upload_id},
                                 {"bytes", r.bytes},          {"chunks", r.chunk_count},     {"resends", r.resends},
                                 {"rounds", r.rounds},        {"seconds", r.seconds},        {"sequence", r.sequence},
-                                {"answers_forged", r.answers_forged}, {"answers_stale", r.answers_stale}}
+                                {"answers_forged", r.answers_forged}, {"answers_stale", r.answers_stale},
+                                {"answers_foreign", r.answers_foreign}, {"cell_id", std::string(cell.name())}}
                      .dump()
               << "\n";
   } else if (r.accepted()) {
-    std::cout << "accepted: " << r.bytes << " bytes in " << r.chunk_count << " chunks (" << r.resends << " resent), "
+    std::cout << "accepted by cell " << cell.name() << ": " << r.bytes << " bytes in " << r.chunk_count << " chunks (" << r.resends << " resent), "
               << fixed(r.seconds, 3) << " s; the controller loads it (state JobLoaded) unless it is busy"
-              << ignored_text(r.answers_forged, r.answers_stale) << "\n";
+              << ignored_text(r.answers_forged, r.answers_stale) << foreign_text(r.answers_foreign) << "\n";
   } else {
     // The uploader's reason names --resume itself when the controller lost the upload.
     std::cout << (r.outcome == link::UploadOutcome::kRejected ? "rejected: " : "no answer: ") << r.reason;
     if (r.reason.find("--resume") == std::string::npos) std::cout << " (resume with --resume " << r.upload_id << ")";
-    std::cout << ignored_text(r.answers_forged, r.answers_stale) << "\n";
+    std::cout << " (cell " << cell.name() << ")" << ignored_text(r.answers_forged, r.answers_stale)
+              << foreign_text(r.answers_foreign) << "\n";
   }
   return r.accepted() ? 0 : 1;
 }
@@ -229,6 +287,7 @@ int upload(const UploadOpts& o) {
 struct CommandOpts {
   std::string key;
   std::string controller_key;
+  CellFlags cell;
   std::string url = kDefaultUrl;
   bool wait = false;
 };
@@ -237,6 +296,8 @@ int command(CommandKind kind, const CommandOpts& o) {
   // Stop and E-stop never wait for a key: they go out first, whatever else is missing. Every
   // other command, and any --wait (it shows an answer), needs the controller's key pinned.
   const bool always = kind == CommandKind::kStop || kind == CommandKind::kEstop;
+  // Even a stop names its cell: another cell's stop is not this cell's.
+  const link::CellId cell = resolve_cell(o.cell, coweld::to_string(kind));
   std::optional<PublicKey> ck;
   if (!always) ck = controller_key(o.controller_key, coweld::to_string(kind));
   if (always && o.wait && !o.controller_key.empty()) ck = read_public_key_file(o.controller_key);
@@ -249,16 +310,16 @@ int command(CommandKind kind, const CommandOpts& o) {
     throw UsageError(std::string(coweld::to_string(kind)) + " must be signed: --key SECRET_KEY_FILE");
   }
   auto l = open_lcm(o.url);
-  link::CommandSender sender(*l, sk);
+  link::CommandSender sender(*l, cell, sk);
   sender.send(kind, sequence);
-  std::cout << "sent " << coweld::to_string(kind) << (sk ? " (signed, sequence " + std::to_string(sequence) + ")" : " (unsigned)")
+  std::cout << "sent " << coweld::to_string(kind) << " to cell " << cell.name() << (sk ? " (signed, sequence " + std::to_string(sequence) + ")" : " (unsigned)")
             << "\n";
   if (o.wait && !ck) {
     throw UsageError(std::string(coweld::to_string(kind)) + " was sent; --wait needs the controller's public key to " +
                      "show its status: --controller-key FILE");
   }
   if (o.wait) {
-    const StatusWait w = wait_status(*l, *ck, 2.0);
+    const StatusWait w = wait_status(*l, cell, *ck, 2.0);
     if (!w.status)
       throw std::runtime_error("no status from the controller within 2 s" + ignored_text(w.forged, w.stale));
     print_status(*w.status);
@@ -271,22 +332,60 @@ int command(CommandKind kind, const CommandOpts& o) {
 struct ListenOpts {
   std::string url = kDefaultUrl;
   std::string controller_key;
+  std::vector<std::string> controller_keys;  // status --all: any number
+  CellFlags cell;
+  bool all = false;
   bool json = false;
   double seconds = 2.0;
   std::string file;
 };
 
-int status(const ListenOpts& o) {
-  const PublicKey ck = controller_key(o.controller_key, "status");
+/// `coweld status --all`: every controller that answers on the group within the window.
+int status_all(const ListenOpts& o) {
+  if (!o.cell.cell_id.empty() || !o.cell.controller_config.empty())
+    throw UsageError("status --all lists every cell: it takes no --cell-id or --controller");
+  std::vector<PublicKey> keys;
+  for (const std::string& f : o.controller_keys) keys.push_back(read_public_key_file(f));
   auto l = open_lcm(o.url);
-  const StatusWait w = wait_status(*l, ck, o.seconds);
+  const link::SurveyResult r = link::survey_cells(*l, keys, o.seconds);
+  if (o.json) {
+    nlohmann::json cells = nlohmann::json::array();
+    for (const auto& c : r.cells) {
+      nlohmann::json j = status_json(c.status);
+      j["verified"] = c.verified;
+      j["answers"] = c.answers;
+      cells.push_back(j);
+    }
+    std::cout << nlohmann::json{{"cells", cells}, {"undecodable", r.undecodable}}.dump() << "\n";
+    return 0;
+  }
+  std::cout << r.cells.size() << " controller(s) answered on " << o.url << " within " << fixed(o.seconds, 1)
+            << " s\n";
+  for (const auto& c : r.cells) {
+    std::cout << "  " << std::left << std::setw(34) << c.cell_id << std::setw(14) << c.status.state_name
+              << (c.verified ? "verified" : "NOT verified (no --controller-key of it given: anybody could have sent this)")
+              << "\n";
+  }
+  return 0;
+}
+
+int status(const ListenOpts& o) {
+  if (o.all) return status_all(o);
+  const link::CellId cell = resolve_cell(o.cell, "status");
+  if (o.controller_keys.size() > 1)
+    throw UsageError("status of one cell pins one controller key: give --controller-key once (several only with --all)");
+  const PublicKey ck = controller_key(o.controller_keys.empty() ? std::string() : o.controller_keys.front(), "status");
+  auto l = open_lcm(o.url);
+  const StatusWait w = wait_status(*l, cell, ck, o.seconds);
   if (!w.status)
-    throw std::runtime_error("no status from the controller within " + fixed(o.seconds, 1) + " s on " + o.url +
-                             ignored_text(w.forged, w.stale));
+    throw std::runtime_error("no status from the controller of cell " + std::string(cell.name()) + " within " +
+                             fixed(o.seconds, 1) + " s on " + o.url + ignored_text(w.forged, w.stale) +
+                             foreign_text(w.foreign));
   if (o.json) {
     nlohmann::json j = status_json(*w.status);
     j["answers_forged"] = w.forged;
     j["answers_stale"] = w.stale;
+    j["answers_foreign"] = w.foreign;
     std::cout << j.dump() << "\n";
   } else {
     print_status(*w.status);
@@ -296,9 +395,10 @@ int status(const ListenOpts& o) {
 }
 
 int monitor(const ListenOpts& o) {
+  const link::CellId cell = resolve_cell(o.cell, "monitor");
   const PublicKey ck = controller_key(o.controller_key, "monitor");
   auto l = open_lcm(o.url);
-  const link::StatusListener m(*l, ck, true);
+  const link::StatusListener m(*l, cell, ck, true);
   std::signal(SIGINT, on_interrupt);
   const auto t0 = Clock::now();
   auto next = Clock::now();
@@ -306,7 +406,7 @@ int monitor(const ListenOpts& o) {
     l->handleTimeout(20);
     if (Clock::now() < next) continue;
     next = Clock::now() + std::chrono::milliseconds(250);
-    std::cout << "\x1b[2J\x1b[H" << "coweld monitor  " << o.url << "  (Ctrl-C to quit)\n\n";
+    std::cout << "\x1b[2J\x1b[H" << "coweld monitor  cell " << cell.name() << "  " << o.url << "  (Ctrl-C to quit)\n\n";
     if (m.status()) print_status(*m.status());
     else std::cout << "no status yet\n";
     if (m.forged() + m.stale() > 0) std::cout << ignored_text(m.forged(), m.stale()).substr(2) << "\n";
@@ -339,13 +439,19 @@ int monitor(const ListenOpts& o) {
 }
 
 int log_record(const ListenOpts& o) {
+  // Without a cell: the whole group, every cell's messages (each carries its cell id).
+  std::optional<link::CellId> cell;
+  if (!o.cell.cell_id.empty() || !o.cell.controller_config.empty()) cell = resolve_cell(o.cell, "log record");
   auto l = open_lcm(o.url);
   link::LogRecorder rec(*l, o.file);
+  if (cell) rec.only_cell(*cell);
   std::signal(SIGINT, on_interrupt);
   const auto t0 = Clock::now();
   while (!g_interrupted && (o.seconds <= 0.0 || since(t0) < o.seconds)) l->handleTimeout(50);
   rec.close();
-  std::cout << "recorded " << rec.events() << " messages (" << rec.telemetry() << " telemetry) into " << o.file << "\n";
+  std::cout << "recorded " << rec.events() << " messages (" << rec.telemetry() << " telemetry) into " << o.file;
+  if (cell) std::cout << " of cell " << cell->name() << " (" << rec.foreign() << " of other cells skipped)";
+  std::cout << "\n";
   return 0;
 }
 
@@ -422,6 +528,7 @@ void add_link_commands(CLI::App& app) {
   up->add_option("--key", uo->key, "Host secret key file")->required();
   up->add_option("--controller-key", uo->controller_key,
                  "The controller's public key file: every answer must verify with it (required)");
+  add_cell_flags(up, uo->cell);
   up->add_option("--lcm-url", uo->url, "LCM URL")->capture_default_str();
   up->add_option("--chunk-size", uo->chunk_size, "Bytes per chunk (<= 262144)")->capture_default_str();
   up->add_option("--timeout", uo->timeout, "Seconds to wait for each acknowledgement")->capture_default_str();
@@ -440,6 +547,7 @@ void add_link_commands(CLI::App& app) {
     c->add_option("--key", co->key, "Host secret key file");
     c->add_option("--controller-key", co->controller_key,
                   "The controller's public key file (required, but for stop and estop without --wait)");
+    add_cell_flags(c, co->cell);
     c->add_option("--lcm-url", co->url, "LCM URL")->capture_default_str();
     c->add_flag("--wait", co->wait, "Print the controller's status afterwards");
     const CommandKind k = kind;
@@ -449,8 +557,13 @@ void add_link_commands(CLI::App& app) {
   auto* st = app.add_subcommand("status", "Print the controller's status");
   auto so = std::make_shared<ListenOpts>();
   st->add_option("--lcm-url", so->url, "LCM URL")->capture_default_str();
-  st->add_option("--controller-key", so->controller_key,
-                 "The controller's public key file: only a status that verifies with it is shown (required)");
+  st->add_option("--controller-key", so->controller_keys,
+                 "The controller's public key file: only a status that verifies with it is shown (required; with "
+                 "--all optional and repeatable: the answers that verify with one are marked verified)");
+  add_cell_flags(st, so->cell);
+  st->add_flag("--all", so->all,
+               "List every controller that answers on the group within --wait seconds, by cell id (a status "
+               "request without a cell id: every controller answers)");
   st->add_option("--wait", so->seconds, "Seconds to wait for a status")->capture_default_str();
   st->add_flag("--json", so->json, "Machine-readable status");
   st->callback([so] { status(*so); });
@@ -461,6 +574,7 @@ void add_link_commands(CLI::App& app) {
   mon->add_option("--lcm-url", mo->url, "LCM URL")->capture_default_str();
   mon->add_option("--controller-key", mo->controller_key,
                   "The controller's public key file: only answers that verify with it are shown (required)");
+  add_cell_flags(mon, mo->cell);
   mon->add_option("--duration", mo->seconds, "Seconds (0 = until Ctrl-C)")->capture_default_str();
   mon->callback([mo] { monitor(*mo); });
 
@@ -470,6 +584,9 @@ void add_link_commands(CLI::App& app) {
   ro->seconds = 0.0;
   rec->add_option("file", ro->file, "Log file")->required();
   rec->add_option("--lcm-url", ro->url, "LCM URL")->capture_default_str();
+  rec->add_option("--cell-id", ro->cell.cell_id, "Record only this cell's messages (default: every cell on the group)");
+  rec->add_option("--controller", ro->cell.controller_config,
+                  "Record only the messages of this controller configuration's cell");
   rec->add_option("--duration", ro->seconds, "Seconds (0 = until Ctrl-C)")->capture_default_str();
   rec->callback([ro] { log_record(*ro); });
   lg->require_subcommand(1);

@@ -86,6 +86,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   fw::FwRuntime rt(config, ro);
   fw::CommsOptions co;
   co.lcm_url = res.lcm_url;
+  co.cell_id = config.cell_id;
   co.host_key = keys.public_key;
   co.controller_key = controller_keys.secret_key;
   co.telemetry_decimation = o.telemetry_decimation;
@@ -105,7 +106,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   write_job_file(o.out / "job.job", job);  // the job that ran, for `coweld report`/`calibrate`
   res.log = o.out / "run.lcmlog";
   link::LogRecorder recorder(host, res.log);
-  const link::StatusListener watch(host, controller_keys.public_key);
+  const link::StatusListener watch(host, config.cell_id, controller_keys.public_key);
   const auto t_run = Clock::now();
   auto wait_for = [&](auto done, double seconds, const char* what) {
     const auto t0 = Clock::now();
@@ -120,7 +121,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   std::uint64_t seq = 0;
   link::UploadOptions uo;
   uo.chunk_size = 64u * 1024u;  // fits a stock socket buffer; the link retries what is lost
-  link::JobUploader uploader(host, keys.secret_key, controller_keys.public_key, uo);
+  link::JobUploader uploader(host, config.cell_id, keys.secret_key, controller_keys.public_key, uo);
   res.upload = uploader.upload(bytes, ++seq);
   if (!res.upload.accepted()) throw std::runtime_error("demo: upload not accepted: " + res.upload.reason);
   progress << "demo: uploaded " << res.upload.bytes << " bytes in " << res.upload.chunk_count << " chunks ("
@@ -128,7 +129,7 @@ DemoResult run_demo(const DemoOptions& o, std::ostream& progress) {
   wait_for([&] { return state_of(watch) == State::kJobLoaded; }, 10.0, "the job to load");
 
   // 5. Start and weld.
-  link::CommandSender sender(host, keys.secret_key);
+  link::CommandSender sender(host, config.cell_id, keys.secret_key);
   sender.send(CommandKind::kStart, ++seq);
   double next_print = 0.0;
   wait_for(

@@ -3,6 +3,7 @@
 // Fire and forget: the controller's answer shows in status_t (last_command_id = low 32 bits
 // of the sequence number, last_command, last_result).
 
+#include "common/link/cell_id.hpp"
 #include "common/link/signing.hpp"
 #include "common/link/controller_api.hpp"
 
@@ -18,7 +19,8 @@ namespace coweld::link {
 class CommandSender {
  public:
   /// `key` std::nullopt: commands go out unsigned (the controller obeys only stop and estop).
-  CommandSender(lcm::LCM& lcm, std::optional<SecretKey> key);
+  /// Commands for the cell `cell` (carried and signed; only that cell's controller obeys).
+  CommandSender(lcm::LCM& lcm, const CellId& cell, std::optional<SecretKey> key);
 
   /// `upload_id`: for load, the accepted upload (UploadResult::upload_id); 0 otherwise.
   /// Throws std::runtime_error if LCM cannot publish.
@@ -26,6 +28,7 @@ class CommandSender {
 
  private:
   lcm::LCM* lcm_;
+  CellId cell_;
   std::optional<SecretKey> key_;
 };
 

@@ -27,12 +27,13 @@ const char* to_string(UploadOutcome o) noexcept {
   return "?";
 }
 
-JobUploader::JobUploader(lcm::LCM& lcm, const SecretKey& key, const PublicKey& controller_key,
-                         UploadOptions options)
-    : lcm_(&lcm), key_(key), controller_key_(controller_key), options_(std::move(options)) {
+JobUploader::JobUploader(lcm::LCM& lcm, const CellId& cell, const SecretKey& key,
+                         const PublicKey& controller_key, UploadOptions options)
+    : lcm_(&lcm), cell_(cell), key_(key), controller_key_(controller_key), options_(std::move(options)) {
   if (options_.chunk_size == 0 || options_.chunk_size > kMaxChunkSize)
     throw std::invalid_argument("upload: chunk size " + std::to_string(options_.chunk_size) +
                                 " outside 1.." + std::to_string(kMaxChunkSize));
+  if (cell_.empty()) throw std::invalid_argument("upload: no cell id");
   if (options_.max_rounds < 1) throw std::invalid_argument("upload: max_rounds must be >= 1");
   if (!lcm_->good()) throw std::runtime_error("upload: the LCM instance is not usable");
   sub_ = lcm_->subscribe(kAckChannel, &JobUploader::handle_ack, this);
@@ -45,8 +46,15 @@ JobUploader::~JobUploader() {
 
 void JobUploader::handle_ack(const lcm::ReceiveBuffer* rbuf, const std::string&) {
   if (waiting_for_ == 0) return;
-  // The controller's signature first: nothing that does not verify is even decoded.
+  // Another cell's controller answers its own host on the same group, signed with its own key:
+  // not forged, only not ours (its cell id is signed: re-labelled, it would not verify).
   const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data), rbuf->data_size);
+  CellId from;
+  if (cell_of_message(raw, from) && !(from == cell_)) {
+    ++answers_foreign_;
+    return;
+  }
+  // The controller's signature first: nothing that does not verify is even decoded.
   if (!verify_answer(raw, controller_key_)) {
     ++answers_forged_;
     return;
@@ -165,6 +173,7 @@ bool JobUploader::begin_upload(Upload& u, const std::vector<std::uint8_t>& begin
 
 void JobUploader::send_chunk(Upload& u, std::uint32_t i) {
   ChunkView c;
+  c.cell = cell_;
   c.upload_id = u.r.upload_id;
   c.index = i;
   c.count = static_cast<std::uint32_t>(u.count);
@@ -289,8 +298,8 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
   r.bytes = job.size();
   r.chunk_size = chunk_size;
   r.chunk_count = count;
-  const coweld_lcm::job_begin_t begin = make_begin(job, r.upload_id, chunk_size, sequence, key_);
-  const coweld_lcm::job_commit_t commit = make_commit(job, r.upload_id, sequence, key_);
+  const coweld_lcm::job_begin_t begin = make_begin(cell_, job, r.upload_id, chunk_size, sequence, key_);
+  const coweld_lcm::job_commit_t commit = make_commit(cell_, job, r.upload_id, sequence, key_);
   r.crc32 = static_cast<std::uint32_t>(commit.crc32);
 
   std::vector<std::uint8_t> commit_wire(static_cast<std::size_t>(commit.getEncodedSize()));
@@ -306,6 +315,7 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
   ack_received_ = 0;
   answers_forged_ = 0;
   answers_stale_ = 0;
+  answers_foreign_ = 0;
 
   std::vector<std::uint8_t> begin_wire(static_cast<std::size_t>(begin.getEncodedSize()));
   if (begin.encode(begin_wire.data(), 0, static_cast<int>(begin_wire.size())) !=
@@ -321,6 +331,7 @@ UploadResult JobUploader::upload(std::span<const std::uint8_t> job, std::uint64_
   r.acks_received = acks_received_;
   r.answers_forged = answers_forged_;
   r.answers_stale = answers_stale_;
+  r.answers_foreign = answers_foreign_;
   r.chunks_dropped = u.chunk_loss.dropped();
   r.acks_dropped = ack_loss_.dropped();
   r.seconds = std::chrono::duration<double>(Clock::now() - t0).count();

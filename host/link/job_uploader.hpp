@@ -102,6 +102,7 @@ struct UploadResult {
   std::size_t acks_dropped = 0;    // injected
   std::size_t answers_forged = 0;  // acks that did not verify with the controller key: ignored
   std::size_t answers_stale = 0;   // genuine acks of this upload answering another request: ignored
+  std::size_t answers_foreign = 0; // acks of another cell's controller (same group): ignored
   int rounds = 0;                  // all rounds (window rounds included)
   double seconds = 0.0;            // wall time of upload()
 
@@ -114,10 +115,13 @@ class JobUploader {
   /// secret key (signs begins and commits); `controller_key`: the controller's public key
   /// (every ack must verify with it). Throws std::invalid_argument on a bad chunk size,
   /// std::runtime_error if lcm is not good().
-  JobUploader(lcm::LCM& lcm, const SecretKey& key, const PublicKey& controller_key,
-              UploadOptions options);
-  JobUploader(lcm::LCM& lcm, const SecretKey& key, const PublicKey& controller_key)
-      : JobUploader(lcm, key, controller_key, UploadOptions{}) {}
+  /// `cell`: the cell uploaded to (carried and signed in the begin, commit and every chunk;
+  /// an ack of another cell is ignored and counted in answers_foreign).
+  JobUploader(lcm::LCM& lcm, const CellId& cell, const SecretKey& key,
+              const PublicKey& controller_key, UploadOptions options);
+  JobUploader(lcm::LCM& lcm, const CellId& cell, const SecretKey& key,
+              const PublicKey& controller_key)
+      : JobUploader(lcm, cell, key, controller_key, UploadOptions{}) {}
   ~JobUploader();
   JobUploader(const JobUploader&) = delete;
   JobUploader& operator=(const JobUploader&) = delete;
@@ -151,6 +155,7 @@ class JobUploader {
   bool take_answer(Upload& u, std::uint32_t next_new, std::vector<std::uint32_t>& resend);
 
   lcm::LCM* lcm_;
+  CellId cell_;
   SecretKey key_{};
   PublicKey controller_key_{};
   UploadOptions options_;
@@ -163,6 +168,7 @@ class JobUploader {
   Digest awaited_request_{};   // of the request whose answer ends the wait (begin, then commit)
   std::size_t answers_forged_ = 0;
   std::size_t answers_stale_ = 0;
+  std::size_t answers_foreign_ = 0;
   bool answered_ = false;
   std::int8_t ack_state_ = 0;
   std::size_t ack_received_ = 0;

@@ -5,6 +5,7 @@
 #include <lcm/lcm-cpp.hpp>
 
 #include <chrono>
+#include <span>
 #include <stdexcept>
 
 namespace coweld::link {
@@ -28,6 +29,14 @@ void LogRecorder::close() {
 
 void LogRecorder::on_message(const lcm::ReceiveBuffer* rbuf, const std::string& channel) {
   if (!file_) return;
+  if (!only_.empty()) {
+    CellId from;
+    const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data), rbuf->data_size);
+    if (!cell_of_message(raw, from) || !(from == only_)) {
+      ++foreign_;
+      return;
+    }
+  }
   lcm::LogEvent e;
   e.eventnum = static_cast<int64_t>(events_);
   e.timestamp = rbuf->recv_utime;

@@ -4,6 +4,8 @@
 // demo`). Messages are written as they are handled: call the LCM instance's handle() (or
 // handleTimeout) in a loop of the caller's.
 
+#include "common/link/cell_id.hpp"
+
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -28,6 +30,10 @@ class LogRecorder {
 
   std::uint64_t events() const noexcept { return events_; }
   std::uint64_t telemetry() const noexcept { return telemetry_; }
+  /// Record only the messages of `cell` from now on (every message carries its cell id,
+  /// cell_id.hpp); the others are skipped and counted in foreign().
+  void only_cell(const CellId& cell) noexcept { only_ = cell; }
+  std::uint64_t foreign() const noexcept { return foreign_; }
   /// Flushes and closes the file (also done by the destructor).
   void close();
 
@@ -38,6 +44,8 @@ class LogRecorder {
   lcm::Subscription* sub_ = nullptr;
   std::uint64_t events_ = 0;
   std::uint64_t telemetry_ = 0;
+  CellId only_;  // empty: every cell
+  std::uint64_t foreign_ = 0;
 };
 
 }  // namespace coweld::link

@@ -10,9 +10,10 @@
 
 namespace coweld::link {
 
-coweld_lcm::job_begin_t make_begin(std::span<const std::uint8_t> job, std::uint64_t upload_id,
+coweld_lcm::job_begin_t make_begin(const CellId& cell, std::span<const std::uint8_t> job, std::uint64_t upload_id,
                                    std::size_t chunk_size, std::uint64_t sequence,
                                    const SecretKey& key) {
+  if (cell.empty()) throw std::invalid_argument("begin: no cell id");
   if (job.empty()) throw std::invalid_argument("begin: the job is empty");
   if (chunk_size == 0 || chunk_size > kMaxChunkSize)
     throw std::invalid_argument("begin: chunk size " + std::to_string(chunk_size) + " outside 1.." +
@@ -25,6 +26,7 @@ coweld_lcm::job_begin_t make_begin(std::span<const std::uint8_t> job, std::uint6
                                 std::to_string(kMaxChunks) + ")");
   init_sodium();
   coweld_lcm::job_begin_t m{};
+  cell.to_wire(m.cell_id);
   m.upload_id = static_cast<std::int64_t>(upload_id);
   m.total_size = static_cast<std::int64_t>(job.size());
   m.chunk_size = static_cast<std::int32_t>(chunk_size);
@@ -38,31 +40,33 @@ coweld_lcm::job_begin_t make_begin(std::span<const std::uint8_t> job, std::uint6
     std::memcpy(m.digests.data() + i * kChunkDigestSize, d.data(), d.size());
   }
   const Signature s =
-      sign(begin_message(upload_id, job.size(), static_cast<std::uint32_t>(chunk_size),
+      sign(begin_message(cell, upload_id, job.size(), static_cast<std::uint32_t>(chunk_size),
                          static_cast<std::uint32_t>(count), sequence, table_digest(m.digests)),
            key);
   std::memcpy(m.signature, s.data(), s.size());
   return m;
 }
 
-coweld_lcm::job_commit_t make_commit(std::span<const std::uint8_t> job, std::uint64_t upload_id,
+coweld_lcm::job_commit_t make_commit(const CellId& cell, std::span<const std::uint8_t> job, std::uint64_t upload_id,
                                      std::uint64_t sequence, const SecretKey& key) {
   init_sodium();
   coweld_lcm::job_commit_t m{};
+  cell.to_wire(m.cell_id);
   const std::uint32_t crc = crc32(job);
   m.upload_id = static_cast<std::int64_t>(upload_id);
   m.total_size = static_cast<std::int64_t>(job.size());
   m.crc32 = static_cast<std::int32_t>(crc);
   m.sequence = static_cast<std::int64_t>(sequence);
   const Signature s =
-      sign(commit_message(upload_id, job.size(), crc, sequence, job_digest(job)), key);
+      sign(commit_message(cell, upload_id, job.size(), crc, sequence, job_digest(job)), key);
   std::memcpy(m.signature, s.data(), s.size());
   return m;
 }
 
-coweld_lcm::command_t make_command(CommandKind kind, std::uint64_t sequence,
+coweld_lcm::command_t make_command(const CellId& cell, CommandKind kind, std::uint64_t sequence,
                                    std::uint64_t upload_id, const SecretKey* key) {
   coweld_lcm::command_t m{};
+  cell.to_wire(m.cell_id);
   m.kind = static_cast<std::int8_t>(kind);
   m.sequence = static_cast<std::int64_t>(sequence);
   m.upload_id = static_cast<std::int64_t>(upload_id);
@@ -70,7 +74,7 @@ coweld_lcm::command_t make_command(CommandKind kind, std::uint64_t sequence,
   if (key != nullptr) {
     init_sodium();
     const Signature s =
-        sign(command_message(static_cast<std::uint8_t>(kind), sequence, upload_id), *key);
+        sign(command_message(cell, static_cast<std::uint8_t>(kind), sequence, upload_id), *key);
     std::memcpy(m.signature, s.data(), s.size());
   }
   return m;

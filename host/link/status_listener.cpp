@@ -18,6 +18,11 @@ namespace coweld::link {
 template <class T>
 bool StatusListener::take(const lcm::ReceiveBuffer* rbuf, AnswerFreshness& freshness, std::optional<T>& into) {
   const std::span<const std::uint8_t> raw(static_cast<const std::uint8_t*>(rbuf->data), rbuf->data_size);
+  CellId from;
+  if (cell_of_message(raw, from) && !(from == cell_)) {
+    ++foreign_;  // another controller on the group: its own key, its own host
+    return false;
+  }
   if (!verify_answer(raw, controller_key_)) {
     ++forged_;
     return false;
@@ -37,8 +42,10 @@ bool StatusListener::take(const lcm::ReceiveBuffer* rbuf, AnswerFreshness& fresh
   return true;
 }
 
-StatusListener::StatusListener(lcm::LCM& lcm, const PublicKey& controller_key, bool telemetry)
-    : lcm_(&lcm), controller_key_(controller_key) {
+StatusListener::StatusListener(lcm::LCM& lcm, const CellId& cell, const PublicKey& controller_key,
+                               bool telemetry)
+    : lcm_(&lcm), cell_(cell), controller_key_(controller_key) {
+  if (cell_.empty()) throw std::invalid_argument("status: no cell id");
   status_sub_ = lcm_->subscribe(kStatusChannel, &StatusListener::on_status, this);
   if (status_sub_ == nullptr) throw std::runtime_error("cannot subscribe to the status channel");
   if (telemetry) {
@@ -81,6 +88,7 @@ std::optional<coweld_lcm::status_t> StatusListener::request(double seconds) {
   while (nonce == 0) nonce = random_u64();
   coweld_lcm::status_request_t r{};
   r.nonce = static_cast<std::int64_t>(nonce);
+  cell_.to_wire(r.cell_id);
   awaited_nonce_ = nonce;
   answered_.reset();
   const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));

@@ -10,7 +10,11 @@
 // and takes only the signed status that carries it back: that one is newer than the request,
 // which a listener that has seen nothing yet cannot otherwise know (a replayed genuine status
 // of the controller's current start verifies and, to a fresh listener, is the newest).
+//
+// One cell (cell_id.hpp): the request names it, and an answer of another cell (another
+// controller on the same group, with its own key) is counted in foreign(), not in forged().
 
+#include "common/link/cell_id.hpp"
 #include "common/link/signing.hpp"
 #include "host/link/answer_freshness.hpp"
 
@@ -34,7 +38,9 @@ class StatusListener {
   /// Subscribes to the status channel (and the telemetry channel when `telemetry`); `lcm`
   /// must outlive this. `controller_key`: the controller's public key every answer must
   /// verify with.
-  StatusListener(lcm::LCM& lcm, const PublicKey& controller_key, bool telemetry = false);
+  /// `cell`: the cell listened to (a valid, non-empty id).
+  StatusListener(lcm::LCM& lcm, const CellId& cell, const PublicKey& controller_key,
+                 bool telemetry = false);
   ~StatusListener();
   StatusListener(const StatusListener&) = delete;
   StatusListener& operator=(const StatusListener&) = delete;
@@ -48,6 +54,8 @@ class StatusListener {
   std::uint64_t forged() const noexcept { return forged_; }
   /// Genuine messages not newer than the last one taken (replayed, or out of order).
   std::uint64_t stale() const noexcept { return stale_; }
+  /// Answers of another cell's controller (their cell id is not ours): ignored.
+  std::uint64_t foreign() const noexcept { return foreign_; }
 
   /// Handles LCM until a status arrives (one newer than any before this call) or `seconds`
   /// pass; the status, or none.
@@ -66,6 +74,7 @@ class StatusListener {
   bool take(const lcm::ReceiveBuffer* rbuf, AnswerFreshness& freshness, std::optional<T>& into);
 
   lcm::LCM* lcm_;
+  CellId cell_;
   PublicKey controller_key_{};
   lcm::Subscription* status_sub_ = nullptr;
   lcm::Subscription* telemetry_sub_ = nullptr;
@@ -79,6 +88,7 @@ class StatusListener {
   std::uint64_t undecodable_ = 0;
   std::uint64_t forged_ = 0;
   std::uint64_t stale_ = 0;
+  std::uint64_t foreign_ = 0;
 };
 
 }  // namespace coweld::link

@@ -22,6 +22,7 @@
 #include "host/link/job_uploader.hpp"
 #include "host/link/signed_messages.hpp"
 #include "tests/support/link_test_job.hpp"
+#include "tests/support/test_cell.hpp"
 #include "host/job/job_codec.hpp"
 
 #include <lcm/lcm-cpp.hpp>
@@ -70,7 +71,7 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
   };
   constexpr int reps = 15;
   coweld_lcm::job_begin_t msg;
-  const double t_make = median_seconds(reps, [&] { msg = link::make_begin(job, 7, chunk, 1, key.secret_key); });
+  const double t_make = median_seconds(reps, [&] { msg = link::make_begin(test::test_cell(), job, 7, chunk, 1, key.secret_key); });
 
   ReplayGuard guard;
   std::vector<std::uint8_t> buffer(job.size());
@@ -89,7 +90,7 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
   const auto next_begin = [&] {
     ++seq;
     v.sequence = seq;
-    const Signature s = sign(link::begin_message(7, job.size(), v.chunk_size, v.count, seq,
+    const Signature s = sign(link::begin_message(test::test_cell(), 7, job.size(), v.chunk_size, v.count, seq,
                                                  link::table_digest(msg.digests)),
                              key.secret_key);
     std::memcpy(v.signature.data(), s.data(), s.size());
@@ -104,7 +105,7 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
     only.push_back(seconds_since(t0));
   }
   std::sort(only.begin(), only.end());
-  const link::BeginMessage vm = link::begin_message(7, 1, 1, 1, 1, Digest{});
+  const link::BeginMessage vm = link::begin_message(test::test_cell(), 7, 1, 1, 1, 1, Digest{});
   const Signature vs = sign(vm, key.secret_key);
   bool verified = true;
   const double t_verify = median_seconds(reps, [&] { verified = verified && verify(vm, vs, key.public_key); });
@@ -217,7 +218,7 @@ int main(int argc, char** argv) {
   fw::CommandVerifier verifier(key.public_key, guard);
   const KeyPair controller_key = generate_key_pair();  // the controller signs its acks with it
   fw::AnswerSigner signer(controller_key.secret_key, random_u64());
-  fw::LinkServer server(controller, rx, verifier, signer);
+  fw::LinkServer server(controller, test::test_cell(), rx, verifier, signer);
 
   std::vector<double> times;
   bool all_ok = true;
@@ -229,7 +230,7 @@ int main(int argc, char** argv) {
     o.chunk_loss = loss;
     o.loss_seed = 1000 + static_cast<std::uint64_t>(run);
     o.ack_timeout = std::chrono::milliseconds(1000);
-    link::JobUploader up(host, key.secret_key, controller_key.public_key, o);
+    link::JobUploader up(host, test::test_cell(), key.secret_key, controller_key.public_key, o);
     // The controller's comms thread runs only during the upload, so that the buffer can be
     // checked and cleared between runs without racing it.
     rx.release();

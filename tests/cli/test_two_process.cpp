@@ -44,7 +44,9 @@ using coweld::test::sh;
   } while (0)
 
 nlohmann::json status(const std::string& coweld, const std::string& url, const std::string& board_pub) {
-  const auto r = sh(coweld + " status --json --wait 2 --controller-key " + board_pub + " --lcm-url '" + url + "'");
+  // paper-sim.yaml has no cell_id: its name is the cell id.
+  const auto r = sh(coweld + " status --json --wait 2 --cell-id paper-sim --controller-key " + board_pub + " --lcm-url '" +
+                    url + "'");
   if (r.exit_code != 0) return {};
   try {
     return nlohmann::json::parse(r.out);
@@ -80,7 +82,7 @@ int child(const fs::path& dir) {
   CHILD_CHECK(sh(coweld + " key gen --out " + d + "/other").exit_code == 0, "key gen other");
   CHILD_CHECK(sh(coweld + " key gen --controller --out " + d + "/board").exit_code == 0, "key gen --controller");
   const std::string board = d + "/board.pub";
-  const std::string pin = " --controller-key " + board;
+  const std::string pin = " --controller-key " + board + " --cell-id paper-sim";
   const auto plan = sh(coweld + " plan paper -q --no-check -o " + d + "/paper.job");
   CHILD_CHECK(plan.exit_code == 0, "plan: " + plan.out);
   // The controller, as its own process (as fast as the CPU allows: --sim-speed 0).
@@ -98,7 +100,8 @@ int child(const fs::path& dir) {
   CHILD_CHECK(fw_pid > 0, "coweld-fw pid");
   CHILD_CHECK(wait_state(coweld, url, board, "Idle", 20.0) == "Idle", "controller did not reach Idle");
   // A host that pins another key than the controller's hears no status: each one is ignored.
-  const auto wrong_pin = sh(coweld + " status --wait 1 --controller-key " + d + "/other.pub --lcm-url '" + url + "'");
+  const auto wrong_pin =
+      sh(coweld + " status --wait 1 --cell-id paper-sim --controller-key " + d + "/other.pub --lcm-url '" + url + "'");
   CHILD_CHECK(wrong_pin.exit_code == 1 && wrong_pin.out.find("forged") != std::string::npos,
               "status with another controller key: " + wrong_pin.out);
 
@@ -138,7 +141,7 @@ int child(const fs::path& dir) {
                   status_text.out.find("foreign chunks ") != std::string::npos,
               "status text: " + status_text.out);
   // An unsigned stop is always obeyed (a no-op in Done, but accepted).
-  CHILD_CHECK(sh(coweld + " stop --lcm-url '" + url + "'").exit_code == 0, "unsigned stop");
+  CHILD_CHECK(sh(coweld + " stop --cell-id paper-sim --lcm-url '" + url + "'").exit_code == 0, "unsigned stop");
 
   ::kill(fw_pid, SIGTERM);
   for (int i = 0; i < 100; ++i) {

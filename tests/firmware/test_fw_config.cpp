@@ -106,6 +106,26 @@ TEST(FwConfig, BaseConfigReads) {
   EXPECT_EQ(c.robots[0].heartbeat_timeout, 0.2);
 }
 
+// Several cells on one network (issue 17 item 3): the controller's cell id is `cell_id`, a
+// short name of a-z 0-9 and '-'; without it the config's name, which must then be one.
+TEST(FwConfig, CellIdIsAShortNameAndDefaultsToTheName) {
+  TempDir dir;
+  EXPECT_EQ(read_fw_config(dir.write("n.yaml", kBase)).cell_id.name(), "test");
+  const FwConfig c = read_fw_config(dir.write("c.yaml", replaced(kBase, "name: test\n", "name: test\ncell_id: bay-3\n")));
+  EXPECT_EQ(c.cell_id.name(), "bay-3");
+  EXPECT_EQ(c.name, "test");
+  expect_error(replaced(kBase, "name: test\n", "name: test\ncell_id: Bay_3\n"), 3, "controller.cell_id",
+               "cell id 'Bay_3' has a character outside a-z, 0-9 and '-'");
+  expect_error(replaced(kBase, "name: test\n", "name: test\ncell_id: " + std::string(33, 'c') + "\n"), 3,
+               "controller.cell_id", "longer than 32 characters");
+  expect_error(replaced(kBase, "name: test\n", "name: test\ncell_id: ''\n"), 3, "controller.cell_id", "non-empty");
+  // A name that is no cell id needs the key.
+  expect_error(replaced(kBase, "name: test\n", "name: Paper Cell\n"), 2, "controller.name", "give 'cell_id'");
+  EXPECT_EQ(read_fw_config(dir.write("p.yaml", replaced(kBase, "name: test\n", "name: Paper Cell\ncell_id: paper\n")))
+                .cell_id.name(),
+            "paper");
+}
+
 // LinuxCNC's MIN_FERROR / FERROR: a window at standstill and one at the joint's speed limit,
 // each a number or one per joint; the drives' own window is twice the larger; the target step
 // follows each joint's speed (axis_limits.hpp).

@@ -12,6 +12,7 @@
 #include "host/link/job_uploader.hpp"
 #include "host/link/lcm_decode.hpp"
 #include "host/link/status_listener.hpp"
+#include "support/test_cell.hpp"
 
 #include <coweld_lcm/job_ack_t.hpp>
 #include <coweld_lcm/status_t.hpp>
@@ -48,6 +49,13 @@ Bytes signed_answer(Bytes b) {
   return b;
 }
 
+/// `b` with the test cell's id where every message carries it (bytes [8, 40)): an answer of
+/// another cell would be ignored before it is verified or decoded.
+Bytes of_test_cell(Bytes b) {
+  if (b.size() >= 8 + kCellIdSize) std::copy(test::test_cell().bytes().begin(), test::test_cell().bytes().end(), b.begin() + 8);
+  return b;
+}
+
 /// Overwrites the big-endian `width`-byte field that follows the big-endian `marker` (4 bytes).
 void patch_after(Bytes& b, std::uint32_t marker, int width, std::uint32_t value) {
   const std::uint8_t m[4] = {static_cast<std::uint8_t>(marker >> 24), static_cast<std::uint8_t>(marker >> 16),
@@ -61,6 +69,7 @@ void patch_after(Bytes& b, std::uint32_t marker, int width, std::uint32_t value)
 /// An ack of `upload_id` whose missing_count (after the marker missing_total) reads -1.
 Bytes ack_with_negative_missing_count(std::int64_t upload_id) {
   coweld_lcm::job_ack_t ack{};
+  test::test_cell().to_wire(ack.cell_id);
   ack.upload_id = upload_id;
   ack.state = coweld_lcm::job_ack_t::ACCEPTED;
   ack.missing_total = 0x5eedf00d;
@@ -74,6 +83,7 @@ Bytes ack_with_negative_missing_count(std::int64_t upload_id) {
 /// A status whose fault_text length reads -1.
 Bytes status_with_negative_text_length() {
   coweld_lcm::status_t s{};
+  test::test_cell().to_wire(s.cell_id);
   s.state_name = "Idle";
   s.fault_text = "x";
   Bytes b = encode(s);
@@ -114,7 +124,7 @@ TEST(MalformedAnswers, UploaderCarriesOnPastAnAckThatDoesNotDecode) {
   o.upload_id = 42;
   o.max_rounds = 2;
   o.ack_timeout = std::chrono::milliseconds(20);
-  JobUploader uploader(lcm, generate_key_pair().secret_key, controller().public_key, o);
+  JobUploader uploader(lcm, test::test_cell(), generate_key_pair().secret_key, controller().public_key, o);
   const Bytes bad = signed_answer(ack_with_negative_missing_count(42));
   ASSERT_TRUE(verify_answer(bad, controller().public_key));
   for (int i = 0; i < 3; ++i) ASSERT_EQ(lcm.publish(kAckChannel, bad.data(), static_cast<unsigned>(bad.size())), 0);
@@ -127,18 +137,19 @@ TEST(MalformedAnswers, UploaderCarriesOnPastAnAckThatDoesNotDecode) {
 TEST(MalformedAnswers, StatusListenerCountsTheBadStatusAndTakesTheNextGoodOne) {
   lcm::LCM lcm("memq://");
   ASSERT_TRUE(lcm.good());
-  StatusListener listener(lcm, controller().public_key, true);
+  StatusListener listener(lcm, test::test_cell(), controller().public_key, true);
   const Bytes bad = signed_answer(status_with_negative_text_length());
   ASSERT_EQ(lcm.publish(kStatusChannel, bad.data(), static_cast<unsigned>(bad.size())), 0);
   coweld_lcm::status_t good{};
+  test::test_cell().to_wire(good.cell_id);
   good.state_name = "Idle";
   good.fault_text = "";
   good.state = 1;
   const Bytes g = signed_answer(encode(good));
   ASSERT_EQ(lcm.publish(kStatusChannel, g.data(), static_cast<unsigned>(g.size())), 0);
-  const Bytes garbage = signed_answer(Bytes(100, 0xff));
+  const Bytes garbage = signed_answer(of_test_cell(Bytes(200, 0xff)));  // the signature after the cell id
   ASSERT_EQ(lcm.publish(kTelemetryChannel, garbage.data(), static_cast<unsigned>(garbage.size())), 0);
-  const Bytes short_garbage(60, 0xff);  // too short to carry a signature: forged, not undecodable
+  const Bytes short_garbage = of_test_cell(Bytes(60, 0xff));  // too short to carry a signature: forged, not undecodable
   ASSERT_EQ(lcm.publish(kTelemetryChannel, short_garbage.data(), static_cast<unsigned>(short_garbage.size())), 0);
   const auto s = listener.wait(1.0);
   ASSERT_TRUE(s.has_value());

@@ -4,6 +4,7 @@
 // encoded answer, RFC 8032 known answer), the request digest, the freshness of a stamp, and
 // what signing and verifying one status costs.
 #include "support/alloc_counter.hpp"
+#include "support/test_cell.hpp"
 #include "common/link/answer_signing.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
@@ -17,6 +18,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <cstring>
+#include <vector>
 
 #include <filesystem>
 #include <fstream>
@@ -213,28 +216,63 @@ TEST(SequenceFile, PersistsAcrossInstances) {
 TEST(LinkProtocol, SignedMessagesHaveTheDocumentedLayout) {
   Digest dg{};
   for (std::size_t i = 0; i < dg.size(); ++i) dg[i] = static_cast<std::uint8_t>(0xA0 + i);
-  const auto m = link::commit_message(0x0102030405060708ull, 0x1122, 0xDEADBEEF, 7, dg);
-  ASSERT_EQ(m.size(), 76u);
-  EXPECT_EQ(std::string(m.begin(), m.begin() + 16), "coweld/commit/v1");
-  EXPECT_EQ(m[16], 0x08);  // upload_id little-endian
-  EXPECT_EQ(m[23], 0x01);
-  EXPECT_EQ(m[24], 0x22);  // total size
-  EXPECT_EQ(m[25], 0x11);
-  EXPECT_EQ(m[32], 0xEF);  // crc
-  EXPECT_EQ(m[35], 0xDE);
-  EXPECT_EQ(m[36], 7);     // sequence
-  EXPECT_EQ(m[44], 0xA0);  // digest
-  EXPECT_EQ(m[75], 0xA0 + 31);
+  const link::CellId cell = test::cell_named("cell-7");
+  const auto m = link::commit_message(cell, 0x0102030405060708ull, 0x1122, 0xDEADBEEF, 7, dg);
+  ASSERT_EQ(m.size(), 108u);
+  EXPECT_EQ(std::string(m.begin(), m.begin() + 16), "coweld/commit/v2");
+  EXPECT_EQ(std::string(m.begin() + 16, m.begin() + 22), "cell-7");  // the cell id, then zeros
+  EXPECT_EQ(m[22], 0);
+  EXPECT_EQ(m[47], 0);
+  EXPECT_EQ(m[48], 0x08);  // upload_id little-endian
+  EXPECT_EQ(m[55], 0x01);
+  EXPECT_EQ(m[56], 0x22);  // total size
+  EXPECT_EQ(m[57], 0x11);
+  EXPECT_EQ(m[64], 0xEF);  // crc
+  EXPECT_EQ(m[67], 0xDE);
+  EXPECT_EQ(m[68], 7);     // sequence
+  EXPECT_EQ(m[76], 0xA0);  // digest
+  EXPECT_EQ(m[107], 0xA0 + 31);
 
-  const auto c = link::command_message(4, 0x0A0B, 0x99);
-  ASSERT_EQ(c.size(), 34u);
-  EXPECT_EQ(std::string(c.begin(), c.begin() + 17), "coweld/command/v1");
-  EXPECT_EQ(c[17], 4);
-  EXPECT_EQ(c[18], 0x0B);
-  EXPECT_EQ(c[19], 0x0A);
-  EXPECT_EQ(c[26], 0x99);
+  const auto c = link::command_message(cell, 4, 0x0A0B, 0x99);
+  ASSERT_EQ(c.size(), 66u);
+  EXPECT_EQ(std::string(c.begin(), c.begin() + 17), "coweld/command/v2");
+  EXPECT_EQ(std::string(c.begin() + 17, c.begin() + 23), "cell-7");
+  EXPECT_EQ(c[49], 4);
+  EXPECT_EQ(c[50], 0x0B);
+  EXPECT_EQ(c[51], 0x0A);
+  EXPECT_EQ(c[58], 0x99);
   // Different kinds sign different bytes, so a signed start is no signed stop.
-  EXPECT_NE(link::command_message(1, 5, 0), link::command_message(4, 5, 0));
+  EXPECT_NE(link::command_message(cell, 1, 5, 0), link::command_message(cell, 4, 5, 0));
+  // Different cells sign different bytes, so cell A's start is no start of cell B.
+  EXPECT_NE(link::command_message(cell, 1, 5, 0), link::command_message(test::cell_named("cell-8"), 1, 5, 0));
+  Digest table{};
+  EXPECT_NE(link::begin_message(cell, 1, 2, 3, 4, 5, table),
+            link::begin_message(test::cell_named("cell-8"), 1, 2, 3, 4, 5, table));
+  EXPECT_EQ(link::begin_message(cell, 1, 2, 3, 4, 5, table).size(), 111u);
+}
+
+// common/link/cell_id.hpp: what a cell id may be, and how it reads from a message.
+TEST(CellId, ShortLowercaseNamesOnly) {
+  link::CellId id;
+  EXPECT_EQ(link::CellId::parse("cell-a", id), link::CellIdError::kOk);
+  EXPECT_EQ(id.name(), "cell-a");
+  EXPECT_EQ(link::CellId::parse(std::string(32, 'a'), id), link::CellIdError::kOk);
+  EXPECT_EQ(link::CellId::parse(std::string(33, 'a'), id), link::CellIdError::kTooLong);
+  EXPECT_EQ(link::CellId::parse("", id), link::CellIdError::kEmpty);
+  EXPECT_EQ(link::CellId::parse("Cell-A", id), link::CellIdError::kBadChar);
+  EXPECT_EQ(link::CellId::parse("cell a", id), link::CellIdError::kBadChar);
+  EXPECT_EQ(link::CellId::parse("cell_a", id), link::CellIdError::kBadChar);
+  EXPECT_EQ(id.name(), std::string(32, 'a'));  // a refused name leaves the id alone
+  EXPECT_TRUE(link::CellId().empty());
+  EXPECT_FALSE(test::cell_named("a") == test::cell_named("b"));
+  // The cell of an encoded message: bytes [8, 40), after the LCM fingerprint.
+  std::vector<std::uint8_t> raw(8 + 32, 0);
+  std::memcpy(raw.data() + 8, "cell-b", 6);
+  link::CellId from;
+  ASSERT_TRUE(link::cell_of_message(raw, from));
+  EXPECT_TRUE(from == test::cell_named("cell-b"));
+  raw.resize(39);
+  EXPECT_FALSE(link::cell_of_message(raw, from));
 }
 
 TEST(Signing, VerifyAndDigestDoNotAllocate) {
@@ -242,12 +280,12 @@ TEST(Signing, VerifyAndDigestDoNotAllocate) {
   const KeyPair k = generate_key_pair();
   Bytes job(1 << 16, 0x5A);
   const Digest d0 = job_digest(job);
-  const auto msg = link::commit_message(1, job.size(), 2, 3, d0);
+  const auto msg = link::commit_message(test::test_cell(), 1, job.size(), 2, 3, d0);
   const Signature s = sign(msg, k.secret_key);
   ReplayGuard guard;
   test::AllocCounter counter;
   const Digest d = job_digest(job);
-  const bool ok = verify(link::commit_message(1, job.size(), 2, 3, d), s, k.public_key);
+  const bool ok = verify(link::commit_message(test::test_cell(), 1, job.size(), 2, 3, d), s, k.public_key);
   const bool fresh = guard.accept(3);
   EXPECT_EQ(counter.count(), 0);
   EXPECT_TRUE(ok);

@@ -11,6 +11,7 @@
 #include "firmware/link/job_receiver.hpp"
 #include "host/link/signed_messages.hpp"
 #include "support/link_test_job.hpp"
+#include "support/test_cell.hpp"
 
 #include <gtest/gtest.h>
 
@@ -66,6 +67,7 @@ struct Begin {
   coweld_lcm::job_begin_t msg;
   [[nodiscard]] link::BeginView view() const {
     link::BeginView v;
+    v.cell = link::CellId::from_wire(msg.cell_id);
     v.upload_id = static_cast<std::uint64_t>(msg.upload_id);
     v.total_size = static_cast<std::uint64_t>(msg.total_size);
     v.chunk_size = static_cast<std::uint32_t>(msg.chunk_size);
@@ -78,12 +80,12 @@ struct Begin {
 };
 Begin begin_of(std::span<const std::uint8_t> job, std::uint64_t id, std::size_t size,
                std::uint64_t seq, const SecretKey& key) {
-  return Begin{link::make_begin(job, id, size, seq, key)};
+  return Begin{link::make_begin(test::test_cell(), job, id, size, seq, key)};
 }
 
 CommitView commit_of(std::span<const std::uint8_t> job, std::uint64_t id, std::uint64_t seq,
                      const SecretKey& key) {
-  return to_commit_view(link::make_commit(job, id, seq, key));
+  return to_commit_view(link::make_commit(test::test_cell(), job, id, seq, key));
 }
 
 std::string reason(const UploadAck& a) { return a.what(); }
@@ -91,7 +93,7 @@ std::string reason(const UploadAck& a) { return a.what(); }
 // `b` signed again after its fields were changed (a begin the host really sent).
 void resign(Begin& b, const SecretKey& key) {
   const link::BeginView v = b.view();
-  const Signature s = sign(link::begin_message(v.upload_id, v.total_size, v.chunk_size, v.count,
+  const Signature s = sign(link::begin_message(v.cell, v.upload_id, v.total_size, v.chunk_size, v.count,
                                                v.sequence, link::table_digest(v.digests)),
                            key);
   std::memcpy(b.msg.signature, s.data(), s.size());
@@ -624,7 +626,7 @@ TEST_F(Fixture, BeginHeadersAreChecked) {
     EXPECT_EQ(rx.state(), UploadState::kIdle) << k.name;
   }
   EXPECT_EQ(guard.last(), 0u);
-  EXPECT_THROW((void)link::make_begin(big, 1, 1, 1, keys().host.secret_key),
+  EXPECT_THROW((void)link::make_begin(test::test_cell(), big, 1, 1, 1, keys().host.secret_key),
                std::invalid_argument);
 }
 
@@ -794,7 +796,7 @@ TEST(CommandVerifier, SignedUnsignedForgedReplayedAndAlwaysStop) {
   const SecretKey& bad = keys().other.secret_key;
   const auto check = [&](CommandKind k, std::uint64_t seq, const SecretKey* key,
                          std::uint64_t upload = 0) {
-    return v.check(to_command_view(link::make_command(k, seq, upload, key)));
+    return v.check(to_command_view(link::make_command(test::test_cell(), k, seq, upload, key)));
   };
 
   CommandCheck r = check(CommandKind::kLoad, 1, &sk, 0xABCD);
@@ -811,7 +813,7 @@ TEST(CommandVerifier, SignedUnsignedForgedReplayedAndAlwaysStop) {
   EXPECT_EQ(check(CommandKind::kStart, 4, &sk).verdict, CommandVerdict::kAccepted);
 
   // A signed command with its kind changed on the way: forged.
-  coweld_lcm::command_t m = link::make_command(CommandKind::kPause, 5, 0, &sk);
+  coweld_lcm::command_t m = link::make_command(test::test_cell(), CommandKind::kPause, 5, 0, &sk);
   m.kind = static_cast<std::int8_t>(CommandKind::kStart);
   EXPECT_EQ(v.check(to_command_view(m)).verdict, CommandVerdict::kForged);
 
@@ -827,7 +829,7 @@ TEST(CommandVerifier, SignedUnsignedForgedReplayedAndAlwaysStop) {
   EXPECT_EQ(check(CommandKind::kStop, 50, &sk).verdict, CommandVerdict::kAccepted);
   EXPECT_EQ(guard.last(), 50u);
 
-  coweld_lcm::command_t odd = link::make_command(CommandKind::kStart, 60, 0, &sk);
+  coweld_lcm::command_t odd = link::make_command(test::test_cell(), CommandKind::kStart, 60, 0, &sk);
   odd.kind = 42;
   EXPECT_FALSE(v.check(to_command_view(odd)).obey());
   EXPECT_EQ(check(CommandKind::kLoad, 61, &sk, 0).verdict, CommandVerdict::kBadKind);
@@ -851,11 +853,11 @@ TEST(CommandVerifier, CommitsAndCommandsShareOneSequence) {
   for (const auto& c : chunks_of(job, 3, 8192)) (void)rx.on_chunk(c);
   rx.on_commit(commit_of(job, 3, 7, keys().host.secret_key), ack);
   ASSERT_EQ(ack.state, UploadState::kAccepted) << ack.what();
-  EXPECT_EQ(v.check(to_command_view(link::make_command(CommandKind::kLoad, 7, 3,
+  EXPECT_EQ(v.check(to_command_view(link::make_command(test::test_cell(), CommandKind::kLoad, 7, 3,
                                                        &keys().host.secret_key)))
                 .verdict,
             CommandVerdict::kReplayed);
-  EXPECT_EQ(v.check(to_command_view(link::make_command(CommandKind::kLoad, 8, 3,
+  EXPECT_EQ(v.check(to_command_view(link::make_command(test::test_cell(), CommandKind::kLoad, 8, 3,
                                                        &keys().host.secret_key)))
                 .verdict,
             CommandVerdict::kAccepted);
@@ -871,9 +873,9 @@ TEST(CommandVerifier, VerificationDoesNotAllocate) {
   ReplayGuard guard;
   CommandVerifier v(keys().host.public_key, guard);
   const CommandView signed_start =
-      to_command_view(link::make_command(CommandKind::kStart, 1, 0, &keys().host.secret_key));
+      to_command_view(link::make_command(test::test_cell(), CommandKind::kStart, 1, 0, &keys().host.secret_key));
   const CommandView forged =
-      to_command_view(link::make_command(CommandKind::kStart, 2, 0, &keys().other.secret_key));
+      to_command_view(link::make_command(test::test_cell(), CommandKind::kStart, 2, 0, &keys().other.secret_key));
   test::AllocCounter counter;
   const bool a = v.check(signed_start).obey();
   const bool b = v.check(forged).obey();

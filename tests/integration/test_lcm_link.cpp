@@ -20,6 +20,7 @@
 #include "host/link/signed_messages.hpp"
 #include "host/link/status_listener.hpp"
 #include "support/link_test_job.hpp"
+#include "support/test_cell.hpp"
 
 #include <coweld_lcm/job_ack_t.hpp>
 #include <coweld_lcm/job_begin_t.hpp>
@@ -73,6 +74,7 @@ void publish_chunks(lcm::LCM& lcm, const Bytes& job, std::uint64_t id, std::size
   Bytes wire;
   for (std::size_t i = first; i < count; i += step) {
     link::ChunkView c;
+    c.cell = test::test_cell();
     c.upload_id = id;
     c.index = static_cast<std::uint32_t>(i);
     c.count = static_cast<std::uint32_t>(count);
@@ -148,6 +150,7 @@ Bytes encoded_answer(const M& m, const SecretKey* key) {
 coweld_lcm::job_ack_t forged_ack(std::uint64_t upload_id, std::uint64_t sequence, std::int32_t count,
                                  std::int8_t state, std::span<const std::uint8_t> request) {
   coweld_lcm::job_ack_t a{};
+  test::test_cell().to_wire(a.cell_id);  // a forger names the cell it answers for
   a.upload_id = static_cast<std::int64_t>(upload_id);
   a.sequence = static_cast<std::int64_t>(sequence);
   a.state = state;
@@ -169,6 +172,7 @@ coweld_lcm::job_ack_t forged_ack(std::uint64_t upload_id, std::uint64_t sequence
 TEST(ChunkCodec, MatchesTheGeneratedEncoderAndDecoder) {
   const Bytes& job = job_bytes();
   link::ChunkView c;
+  c.cell = test::test_cell();
   c.upload_id = 0xF123456789ABCDEFull;  // top bit set: carried in LCM's signed int64
   c.index = 3;
   c.count = 10;
@@ -181,6 +185,7 @@ TEST(ChunkCodec, MatchesTheGeneratedEncoderAndDecoder) {
   link::encode_chunk(c, mine);
 
   coweld_lcm::job_chunk_t g;
+  test::test_cell().to_wire(g.cell_id);
   g.upload_id = static_cast<std::int64_t>(c.upload_id);
   g.index = 3;
   g.count = 10;
@@ -197,6 +202,7 @@ TEST(ChunkCodec, MatchesTheGeneratedEncoderAndDecoder) {
 
   link::ChunkView d;
   ASSERT_EQ(link::decode_chunk(theirs, d), link::DecodeStatus::kOk);
+  EXPECT_TRUE(d.cell == test::test_cell());
   EXPECT_EQ(d.upload_id, c.upload_id);
   EXPECT_EQ(d.index, 3u);
   EXPECT_EQ(d.count, 10u);
@@ -204,17 +210,17 @@ TEST(ChunkCodec, MatchesTheGeneratedEncoderAndDecoder) {
   EXPECT_EQ(d.total_size, 9500u);
   EXPECT_EQ(d.offset, 3000u);
   EXPECT_EQ(d.crc32, c.crc32);
-  EXPECT_EQ(d.data.data(), theirs.data() + 52);  // in place, no copy
+  EXPECT_EQ(d.data.data(), theirs.data() + 84);  // in place, no copy
   EXPECT_TRUE(std::equal(d.data.begin(), d.data.end(), c.data.begin(), c.data.end()));
 
-  EXPECT_EQ(link::decode_chunk(std::span(theirs).first(51), d), link::DecodeStatus::kTruncated);
+  EXPECT_EQ(link::decode_chunk(std::span(theirs).first(83), d), link::DecodeStatus::kTruncated);
   EXPECT_EQ(link::decode_chunk(std::span(theirs).first(theirs.size() - 1), d),
             link::DecodeStatus::kTruncated);
   Bytes longer = theirs;
   longer.push_back(0);
   EXPECT_EQ(link::decode_chunk(longer, d), link::DecodeStatus::kOversized);
   Bytes huge = theirs;
-  huge[48] = 0x7F;  // size field: 2 GB
+  huge[80] = 0x7F;  // size field: 2 GB
   EXPECT_EQ(link::decode_chunk(huge, d), link::DecodeStatus::kOversized);
   Bytes other = theirs;
   other[0] ^= 1;
@@ -224,14 +230,14 @@ TEST(ChunkCodec, MatchesTheGeneratedEncoderAndDecoder) {
 TEST(BeginCodec, MatchesTheGeneratedEncoderAndTheSignedBytes) {
   const Bytes& job = job_bytes();
   const std::uint64_t id = 0xF00DFACE12345678ull;  // top bit set
-  const coweld_lcm::job_begin_t g = link::make_begin(job, id, 4096, 0x8000000000000007ull,
+  const coweld_lcm::job_begin_t g = link::make_begin(test::test_cell(), job, id, 4096, 0x8000000000000007ull,
                                                      host_key().secret_key);
   const std::size_t count = (job.size() + 4095) / 4096;
   ASSERT_EQ(g.count, static_cast<std::int32_t>(count));
   ASSERT_EQ(g.digests.size(), 16 * count);
   Bytes wire(static_cast<std::size_t>(g.getEncodedSize()));
   ASSERT_EQ(g.encode(wire.data(), 0, static_cast<int>(wire.size())), static_cast<int>(wire.size()));
-  ASSERT_EQ(wire.size(), 108 + 16 * count);
+  ASSERT_EQ(wire.size(), 140 + 16 * count);
 
   link::BeginView v;
   ASSERT_EQ(link::decode_begin(wire, v), link::DecodeStatus::kOk);
@@ -240,7 +246,8 @@ TEST(BeginCodec, MatchesTheGeneratedEncoderAndTheSignedBytes) {
   EXPECT_EQ(v.chunk_size, 4096u);
   EXPECT_EQ(v.count, count);
   EXPECT_EQ(v.sequence, 0x8000000000000007ull);
-  EXPECT_EQ(v.digests.data(), wire.data() + 108);  // in place, no copy
+  EXPECT_TRUE(v.cell == test::test_cell());
+  EXPECT_EQ(v.digests.data(), wire.data() + 140);  // in place, no copy
   EXPECT_EQ(0, std::memcmp(v.signature.data(), g.signature, 64));
   // Each table entry is crypto_generichash(16) of its chunk, recomputed independently here.
   for (std::size_t i = 0; i < count; ++i) {
@@ -254,7 +261,8 @@ TEST(BeginCodec, MatchesTheGeneratedEncoderAndTheSignedBytes) {
   const auto le = [&](std::uint64_t x, int n) {
     for (int k = 0; k < n; ++k) m.push_back(static_cast<std::uint8_t>(x >> (8 * k)));
   };
-  for (char ch : std::string("coweld/begin/v1")) m.push_back(static_cast<std::uint8_t>(ch));
+  for (char ch : std::string("coweld/begin/v2")) m.push_back(static_cast<std::uint8_t>(ch));
+  m.insert(m.end(), test::test_cell().bytes().begin(), test::test_cell().bytes().end());
   le(id, 8);
   le(job.size(), 8);
   le(4096, 4);
@@ -265,20 +273,20 @@ TEST(BeginCodec, MatchesTheGeneratedEncoderAndTheSignedBytes) {
   m.insert(m.end(), h.begin(), h.end());
   ASSERT_EQ(m.size(), link::kBeginMessageSize);
   const link::BeginMessage bm =
-      link::begin_message(id, job.size(), 4096, static_cast<std::uint32_t>(count),
+      link::begin_message(test::test_cell(), id, job.size(), 4096, static_cast<std::uint32_t>(count),
                           0x8000000000000007ull, link::table_digest(g.digests));
   EXPECT_TRUE(std::equal(m.begin(), m.end(), bm.begin(), bm.end()));
   EXPECT_TRUE(verify(m, v.signature, host_key().public_key));
 
-  EXPECT_EQ(link::decode_begin(std::span(wire).first(107), v), link::DecodeStatus::kTruncated);
+  EXPECT_EQ(link::decode_begin(std::span(wire).first(139), v), link::DecodeStatus::kTruncated);
   EXPECT_EQ(link::decode_begin(std::span(wire).first(wire.size() - 1), v),
             link::DecodeStatus::kTruncated);
   Bytes longer = wire;
   longer.push_back(0);
   EXPECT_EQ(link::decode_begin(longer, v), link::DecodeStatus::kOversized);
   Bytes huge = wire;
-  huge[104] = 0x00;  // digests_size: 16 MiB, above 16 * kMaxChunks
-  huge[105] = 0xFF;
+  huge[136] = 0x00;  // digests_size: 16 MiB, above 16 * kMaxChunks
+  huge[137] = 0xFF;
   EXPECT_EQ(link::decode_begin(huge, v), link::DecodeStatus::kOversized);
   Bytes other = wire;
   other[0] ^= 1;
@@ -318,14 +326,14 @@ struct Memq : ::testing::Test {
 
 TEST_F(Memq, UploadIsAcceptedAndBytesAreIdentical) {
   ASSERT_TRUE(lcm.good());
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   int accepted_calls = 0;
   server.on_accept([&](fw::JobReceiver& r, char*, std::size_t) {
     ++accepted_calls;
     EXPECT_TRUE(r.job().valid());
     return true;
   });
-  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
+  link::JobUploader up(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   EXPECT_TRUE(r.accepted()) << r.reason;
   EXPECT_EQ(r.rounds, 1);
@@ -344,14 +352,14 @@ TEST_F(Memq, LostChunksAndAcksOnBothEndsStillComplete) {
   so.chunk_loss = 0.15;
   so.ack_loss = 0.3;
   so.loss_seed = 11;
-  fw::LinkServer server(lcm, rx, verifier, signer, so);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer, so);
   link::UploadOptions o = small_chunks();
   o.chunk_loss = 0.15;
   o.ack_loss = 0.3;
   o.loss_seed = 5;
   o.max_rounds = 40;
   o.ack_timeout = 100ms;
-  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, o);
+  link::JobUploader up(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o);
   const link::UploadResult r = up.upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << r.reason << " after " << r.rounds << " rounds";
   EXPECT_TRUE(holds(job_bytes(), buffer));
@@ -373,11 +381,11 @@ TEST_F(Memq, LostChunksAndAcksOnBothEndsStillComplete) {
 TEST_F(Memq, EveryAckLostGivesNoAnswerAndNoChunkIsSent) {
   fw::LinkServer::Options so;
   so.ack_loss = 1.0;
-  fw::LinkServer server(lcm, rx, verifier, signer, so);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer, so);
   link::UploadOptions o = small_chunks();
   o.max_rounds = 3;
   o.ack_timeout = 50ms;
-  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, o);
+  link::JobUploader up(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o);
   const link::UploadResult r = up.upload(job_bytes(), 1);
   EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer);
   EXPECT_NE(r.reason.find("begin"), std::string::npos) << r.reason;
@@ -397,7 +405,7 @@ TEST_F(Memq, EveryAckLostGivesNoAnswerAndNoChunkIsSent) {
 // ones. Before the begin existed, the first foreign chunk dropped the upload and the forged
 // ones spoiled it.
 TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   std::vector<Bytes> fakes;
   Bytes wire;
   std::size_t foreign_sent = 0, forged_sent = 0;
@@ -406,6 +414,7 @@ TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
     const Bytes& job = job_bytes();
     for (std::uint32_t i = 0; i < b.count; ++i) {
       link::ChunkView c;
+      c.cell = b.cell;
       c.index = i;
       c.count = b.count;
       c.chunk_size = b.chunk_size;
@@ -427,7 +436,7 @@ TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
       ++forged_sent;
     }
   });
-  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
+  link::JobUploader up(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << r.reason;
   EXPECT_TRUE(holds(job_bytes(), buffer));
@@ -440,7 +449,7 @@ TEST_F(Memq, ForeignAndForgedChunksOnTheLinkDoNotStopTheUpload) {
 }
 
 TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   const KeyPair stranger = generate_key_pair();
   std::uint64_t accepted_id = 0;
   {
@@ -448,7 +457,7 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
     link::UploadOptions o = small_chunks();
     o.max_rounds = 2;
     o.ack_timeout = 50ms;
-    link::JobUploader up(lcm, stranger.secret_key, controller_key().public_key, o);
+    link::JobUploader up(lcm, test::test_cell(), stranger.secret_key, controller_key().public_key, o);
     const link::UploadResult r = up.upload(job_bytes(), 5);
     EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer);
     EXPECT_NE(r.reason.find("signature"), std::string::npos) << r.reason;
@@ -459,7 +468,7 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
     EXPECT_EQ(server.stats().acks_sent, 0u);
   }
   {
-    link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
+    link::JobUploader up(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks());
     const link::UploadResult a = up.upload(job_bytes(), 5);
     EXPECT_TRUE(a.accepted()) << a.reason;
     accepted_id = a.upload_id;
@@ -469,7 +478,7 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
     o.max_rounds = 2;
     o.ack_timeout = 50ms;
     const link::UploadResult r =
-        link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 5);  // same sequence again
+        link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 5);  // same sequence again
     // A used-up sequence is not answered (a replay gets nothing, not even a refusal); the
     // host's reason names the possibility.
     EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer);
@@ -483,9 +492,9 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
 
   std::vector<fw::CommandCheck> got;
   server.on_command([&](const fw::CommandCheck& c) { got.push_back(c); });
-  link::CommandSender unsigned_sender(lcm, std::nullopt);
-  link::CommandSender sender(lcm, host_key().secret_key);
-  link::CommandSender forger(lcm, stranger.secret_key);
+  link::CommandSender unsigned_sender(lcm, test::test_cell(), std::nullopt);
+  link::CommandSender sender(lcm, test::test_cell(), host_key().secret_key);
+  link::CommandSender forger(lcm, test::test_cell(), stranger.secret_key);
   unsigned_sender.send(CommandKind::kStart, 6);
   unsigned_sender.send(CommandKind::kEstop, 0);
   forger.send(CommandKind::kStart, 7);
@@ -515,20 +524,20 @@ TEST_F(Memq, ForgedReplayedAndUnsignedAreRefused) {
 // signed with its own key used to get a REJECTED answer to them, which ended the host's upload
 // while the controller went on receiving it.
 TEST_F(Memq, AForgedBeginWithTheRealIdAndSequenceDoesNotStopTheUpload) {
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   const KeyPair stranger = generate_key_pair();
   std::size_t forged_sent = 0;
   const BeginWatcher attacker(lcm, [&](const link::BeginView& b) {
-    if (verify(link::begin_message(b.upload_id, b.total_size, b.chunk_size, b.count, b.sequence,
+    if (verify(link::begin_message(test::test_cell(), b.upload_id, b.total_size, b.chunk_size, b.count, b.sequence,
                                    link::table_digest(b.digests)),
                b.signature, stranger.public_key))
       return;  // its own
     const coweld_lcm::job_begin_t forged =
-        link::make_begin(job_bytes(), b.upload_id, b.chunk_size, b.sequence, stranger.secret_key);
+        link::make_begin(test::test_cell(), job_bytes(), b.upload_id, b.chunk_size, b.sequence, stranger.secret_key);
     lcm.publish(link::kBeginChannel, &forged);
     ++forged_sent;
   });
-  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
+  link::JobUploader up(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
   EXPECT_EQ(forged_sent, 1u);
@@ -540,10 +549,10 @@ TEST_F(Memq, AForgedBeginWithTheRealIdAndSequenceDoesNotStopTheUpload) {
 // begin sends a commit with its id and sequence signed with its own key, ahead of the host's.
 // Answered REJECTED, it used to end the upload.
 TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   const Bytes& job = job_bytes();
   const std::uint64_t id = 0xD00D;
-  const auto first = link::make_begin(job, id, 4096, 1, host_key().secret_key);
+  const auto first = link::make_begin(test::test_cell(), job, id, 4096, 1, host_key().secret_key);
   lcm.publish(link::kBeginChannel, &first);
   publish_chunks(lcm, job, id, 4096);
   while (lcm.handleTimeout(0) > 0) {
@@ -553,14 +562,14 @@ TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
   const KeyPair stranger = generate_key_pair();
   std::size_t forged_sent = 0;
   const BeginWatcher attacker(lcm, [&](const link::BeginView& b) {
-    const auto forged = link::make_commit(job, b.upload_id, b.sequence, stranger.secret_key);
+    const auto forged = link::make_commit(test::test_cell(), job, b.upload_id, b.sequence, stranger.secret_key);
     lcm.publish(link::kCommitChannel, &forged);
     ++forged_sent;
   });
   link::UploadOptions o = small_chunks();
   o.upload_id = id;
   o.resume = true;
-  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(job, 2);
+  const link::UploadResult r = link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o).upload(job, 2);
   ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
   EXPECT_EQ(forged_sent, 1u);
   EXPECT_EQ(r.chunks_sent, 0u) << "every chunk was held: the begin is answered COMPLETE";
@@ -571,7 +580,7 @@ TEST_F(Memq, AForgedCommitOfACompleteUploadDoesNotStopTheResume) {
 // The controller's side of both, seen on the ack channel: a forged begin and a forged commit
 // (the real id and sequence) get no ack at all, genuine ones do.
 TEST_F(Memq, ForgedBeginsAndCommitsAreNotAnswered) {
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   AckListener acks;
   lcm.subscribe(link::kAckChannel, &AckListener::on, &acks);
   const KeyPair stranger = generate_key_pair();
@@ -580,17 +589,17 @@ TEST_F(Memq, ForgedBeginsAndCommitsAreNotAnswered) {
     while (lcm.handleTimeout(0) > 0) {
     }
   };
-  auto bad_header = link::make_begin(job, 7, 4096, 3, stranger.secret_key);
+  auto bad_header = link::make_begin(test::test_cell(), job, 7, 4096, 3, stranger.secret_key);
   bad_header.count += 1;  // refused before its signature was checked, once
   lcm.publish(link::kBeginChannel, &bad_header);
-  const auto forged_begin = link::make_begin(job, 7, 4096, 3, stranger.secret_key);
+  const auto forged_begin = link::make_begin(test::test_cell(), job, 7, 4096, 3, stranger.secret_key);
   lcm.publish(link::kBeginChannel, &forged_begin);
   pump();
   EXPECT_EQ(acks.acks.size(), 0u);
   EXPECT_EQ(server.counters().forged, 2u);
   EXPECT_EQ(rx.state(), fw::UploadState::kIdle);
 
-  const auto begin = link::make_begin(job, 7, 4096, 3, host_key().secret_key);
+  const auto begin = link::make_begin(test::test_cell(), job, 7, 4096, 3, host_key().secret_key);
   lcm.publish(link::kBeginChannel, &begin);
   pump();
   ASSERT_EQ(acks.acks.size(), 1u);
@@ -599,13 +608,13 @@ TEST_F(Memq, ForgedBeginsAndCommitsAreNotAnswered) {
   pump();
   ASSERT_EQ(acks.acks.size(), 2u);  // the COMPLETE notice
   ASSERT_EQ(rx.state(), fw::UploadState::kComplete);
-  const auto forged_commit = link::make_commit(job, 7, 3, stranger.secret_key);
+  const auto forged_commit = link::make_commit(test::test_cell(), job, 7, 3, stranger.secret_key);
   lcm.publish(link::kCommitChannel, &forged_commit);
   pump();
   EXPECT_EQ(acks.acks.size(), 2u) << "a forged commit must not be answered";
   EXPECT_EQ(server.counters().forged, 3u);
   EXPECT_EQ(rx.state(), fw::UploadState::kComplete);
-  const auto commit = link::make_commit(job, 7, 3, host_key().secret_key);
+  const auto commit = link::make_commit(test::test_cell(), job, 7, 3, host_key().secret_key);
   lcm.publish(link::kCommitChannel, &commit);
   pump();
   ASSERT_EQ(acks.acks.size(), 3u);
@@ -616,7 +625,7 @@ TEST_F(Memq, ForgedBeginsAndCommitsAreNotAnswered) {
 // took the upload's sequence, so beginning again with it could only be refused as a replay:
 // the uploader stops and says how to go on, and that works.
 TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   link::UploadOptions o = small_chunks();
   o.window = 10 * 4096;  // several rounds
   o.upload_id = 0xAB12;
@@ -624,7 +633,7 @@ TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
   o.progress = [&](const link::UploadProgress&) {
     if (++rounds_seen == 1) rx.release();
   };
-  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o)
+  const link::UploadResult r = link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o)
                                    .upload(job_bytes(), 1);
   EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer) << r.reason;
   EXPECT_NE(r.reason.find("no longer holds upload"), std::string::npos) << r.reason;
@@ -636,7 +645,7 @@ TEST_F(Memq, AnUploadTheControllerNoLongerHoldsStopsWithAResumeHint) {
   // What the reason says: run again, resuming (a fresh sequence number).
   o.resume = true;
   o.progress = nullptr;
-  const link::UploadResult again = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o)
+  const link::UploadResult again = link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o)
                                        .upload(job_bytes(), 2);
   ASSERT_TRUE(again.accepted()) << again.reason;
   EXPECT_TRUE(holds(job_bytes(), buffer));
@@ -652,6 +661,7 @@ TEST_F(Memq, ANoUploadAnswerIsNotTheBeginsAnswer) {
   const BeginWatcher impostor(lcm, [&](const link::BeginView& b) {
     if (++begins_seen > 1) return;
     coweld_lcm::job_ack_t a{};
+    b.cell.to_wire(a.cell_id);
     a.upload_id = static_cast<std::int64_t>(b.upload_id);
     a.sequence = static_cast<std::int64_t>(b.sequence);
     a.state = coweld_lcm::job_ack_t::RECEIVING;
@@ -659,9 +669,9 @@ TEST_F(Memq, ANoUploadAnswerIsNotTheBeginsAnswer) {
     a.missing_count = 0;
     a.reason = "no upload";
     lcm.publish(link::kAckChannel, &a);
-    server.emplace(lcm, rx, verifier, signer);  // hears from the next message on
+    server.emplace(lcm, test::test_cell(), rx, verifier, signer);  // hears from the next message on
   });
-  const link::UploadResult r = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
+  const link::UploadResult r = link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << r.reason;
   EXPECT_EQ(r.begins_sent, 2u);
   EXPECT_TRUE(holds(job_bytes(), buffer));
@@ -697,9 +707,9 @@ TEST_F(Memq, ForgedAcksNeitherDecideNorEndTheUpload) {
     if (c.decode(raw.data(), 0, static_cast<int>(raw.size())) == static_cast<int>(raw.size()))
       forge(raw, static_cast<std::uint64_t>(c.upload_id), static_cast<std::uint64_t>(c.sequence));
   });
-  fw::LinkServer server(lcm, rx, verifier, signer);  // after the forger: it answers first
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);  // after the forger: it answers first
   const link::UploadResult r =
-      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
+      link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
   EXPECT_TRUE(holds(job_bytes(), buffer));
   EXPECT_EQ(r.rounds, 1);
@@ -733,7 +743,7 @@ TEST_F(Memq, ForgedAcceptedAcksWithNoControllerAreNoAnswer) {
   o.max_rounds = 3;
   o.ack_timeout = 50ms;
   const link::UploadResult r =
-      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 1);
+      link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 1);
   EXPECT_EQ(r.outcome, link::UploadOutcome::kNoAnswer) << r.reason;
   EXPECT_FALSE(r.accepted());
   EXPECT_EQ(r.begins_sent, 3u);
@@ -760,11 +770,11 @@ TEST_F(Memq, ReplayedGenuineAcksOfAnEarlierUploadAreIgnored) {
   });
   const ChannelWatcher on_begin(lcm, link::kBeginChannel, replay);
   const ChannelWatcher on_commit(lcm, link::kCommitChannel, replay);
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   link::UploadOptions o = small_chunks();
   o.upload_id = 0xFEED;
   const link::UploadResult first =
-      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 1);
+      link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o).upload(job_bytes(), 1);
   ASSERT_TRUE(first.accepted()) << first.reason;
   ASSERT_EQ(captured.size(), 3u);  // the begin's answer, the COMPLETE notice, ACCEPTED
   for (const Bytes& b : captured) EXPECT_TRUE(link::verify_answer(b, controller_key().public_key));
@@ -773,7 +783,7 @@ TEST_F(Memq, ReplayedGenuineAcksOfAnEarlierUploadAreIgnored) {
   replaying = true;
   const Bytes second = test::make_link_test_job_bytes(150'000, 3);
   const link::UploadResult r =
-      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o).upload(second, 2);
+      link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o).upload(second, 2);
   ASSERT_TRUE(r.accepted()) << link::to_string(r.outcome) << ": " << r.reason;
   EXPECT_TRUE(holds(second, buffer));
   EXPECT_GT(replayed, 0u);
@@ -788,9 +798,9 @@ TEST_F(Memq, AReplayedGenuineBeginAfterAReleaseIsNotAnswered) {
   const ChannelWatcher tap(lcm, link::kBeginChannel, [&](std::span<const std::uint8_t> raw) {
     if (begin_wire.empty()) begin_wire.assign(raw.begin(), raw.end());
   });
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   const link::UploadResult r =
-      link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
+      link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks()).upload(job_bytes(), 1);
   ASSERT_TRUE(r.accepted()) << r.reason;
   ASSERT_FALSE(begin_wire.empty());
   rx.release();
@@ -815,8 +825,8 @@ TEST_F(Memq, ForgedUnsignedAndReplayedStatusesAreNotShown) {
   const ChannelWatcher tap(lcm, link::kStatusChannel, [&](std::span<const std::uint8_t> raw) {
     if (first.empty()) first.assign(raw.begin(), raw.end());
   });
-  fw::LinkServer server(lcm, rx, verifier, signer);
-  link::StatusListener listener(lcm, controller_key().public_key);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
+  link::StatusListener listener(lcm, test::test_cell(), controller_key().public_key);
   const auto pump = [&] {
     while (lcm.handleTimeout(0) > 0) {
     }
@@ -857,7 +867,7 @@ TEST_F(Memq, ForgedUnsignedAndReplayedStatusesAreNotShown) {
 // ahead of the controller, is not taken.
 TEST_F(Memq, AStatusRequestTakesOnlyTheStatusThatCarriesItsNonce) {
   std::optional<fw::LinkServer> server;
-  server.emplace(lcm, rx, verifier, signer);
+  server.emplace(lcm, test::test_cell(), rx, verifier, signer);
   Bytes captured;
   {
     const ChannelWatcher tap(lcm, link::kStatusChannel, [&](std::span<const std::uint8_t> raw) {
@@ -876,11 +886,11 @@ TEST_F(Memq, AStatusRequestTakesOnlyTheStatusThatCarriesItsNonce) {
     lcm.publish(link::kStatusChannel, captured.data(), static_cast<unsigned>(captured.size()));
     ++replayed;
   });
-  server.emplace(lcm, rx, verifier, signer);  // the same start of the controller, later
+  server.emplace(lcm, test::test_cell(), rx, verifier, signer);  // the same start of the controller, later
 
   // Nobody answers requests yet: the replayed status is not the answer.
   {
-    link::StatusListener fresh(lcm, controller_key().public_key);
+    link::StatusListener fresh(lcm, test::test_cell(), controller_key().public_key);
     EXPECT_FALSE(fresh.request(0.3).has_value());
     EXPECT_GT(replayed, 0u);
     ASSERT_TRUE(fresh.status().has_value()) << "it verified and was the newest this listener saw";
@@ -895,7 +905,7 @@ TEST_F(Memq, AStatusRequestTakesOnlyTheStatusThatCarriesItsNonce) {
     done.request_nonce = static_cast<std::int64_t>(nonce);
     server->publish(done);
   });
-  link::StatusListener fresh(lcm, controller_key().public_key);
+  link::StatusListener fresh(lcm, test::test_cell(), controller_key().public_key);
   const auto got = fresh.request(1.0);
   ASSERT_TRUE(got.has_value());
   EXPECT_NE(asked, 0u);
@@ -904,9 +914,10 @@ TEST_F(Memq, AStatusRequestTakesOnlyTheStatusThatCarriesItsNonce) {
 }
 
 TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   const Bytes& job = job_bytes();
   link::ChunkView c;
+  c.cell = test::test_cell();
   c.upload_id = 1;
   c.count = static_cast<std::uint32_t>((job.size() + 4095) / 4096);
   c.chunk_size = 4096;
@@ -917,15 +928,15 @@ TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
   link::encode_chunk(c, wire);
   lcm.publish(link::kChunkChannel, wire.data(), 40);                       // truncated header
   lcm.publish(link::kChunkChannel, wire.data(), static_cast<unsigned>(wire.size() - 7));  // data
-  const auto commit = link::make_commit(job, 1, 1, host_key().secret_key);
+  const auto commit = link::make_commit(test::test_cell(), job, 1, 1, host_key().secret_key);
   Bytes cw(static_cast<std::size_t>(commit.getEncodedSize()));
   commit.encode(cw.data(), 0, static_cast<int>(cw.size()));
   lcm.publish(link::kCommitChannel, cw.data(), 30);
-  const auto cmd = link::make_command(CommandKind::kStart, 2, 0, &host_key().secret_key);
+  const auto cmd = link::make_command(test::test_cell(), CommandKind::kStart, 2, 0, &host_key().secret_key);
   Bytes mw(static_cast<std::size_t>(cmd.getEncodedSize()));
   cmd.encode(mw.data(), 0, static_cast<int>(mw.size()));
   lcm.publish(link::kCommandChannel, mw.data(), static_cast<unsigned>(mw.size() - 1));
-  const auto begin = link::make_begin(job, 1, 4096, 1, host_key().secret_key);
+  const auto begin = link::make_begin(test::test_cell(), job, 1, 4096, 1, host_key().secret_key);
   Bytes bw(static_cast<std::size_t>(begin.getEncodedSize()));
   begin.encode(bw.data(), 0, static_cast<int>(bw.size()));
   lcm.publish(link::kBeginChannel, bw.data(), static_cast<unsigned>(bw.size() - 1));
@@ -942,11 +953,11 @@ TEST_F(Memq, TruncatedAndBadMessagesAreCountedAndIgnored) {
 }
 
 TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   // A host that died half way: its begin (sequence 1) and every other chunk.
   const Bytes& job = job_bytes();
   const std::uint64_t id = 0xC0FFEE;
-  const coweld_lcm::job_begin_t begin = link::make_begin(job, id, 4096, 1, host_key().secret_key);
+  const coweld_lcm::job_begin_t begin = link::make_begin(test::test_cell(), job, id, 4096, 1, host_key().secret_key);
   lcm.publish(link::kBeginChannel, &begin);
   const std::size_t count = (job.size() + 4095) / 4096;
   publish_chunks(lcm, job, id, 4096, 0, 2);
@@ -960,7 +971,7 @@ TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
   link::UploadOptions o = small_chunks();
   o.upload_id = id;
   o.resume = true;
-  const link::UploadResult second = link::JobUploader(lcm, host_key().secret_key, controller_key().public_key, o)
+  const link::UploadResult second = link::JobUploader(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, o)
                                         .upload(job, 2);
   ASSERT_TRUE(second.accepted()) << second.reason;
   EXPECT_EQ(second.chunks_sent, missing);
@@ -973,13 +984,13 @@ TEST_F(Memq, InterruptedUploadResumesWithOnlyTheMissingChunks) {
 TEST_F(Memq, SecondUploadGoesToTheOtherBufferAndLeavesTheAcceptedJobAlone) {
   Bytes buffer2(1 << 20);
   fw::JobReceiver rx2(buffer2, host_key().public_key, guard);
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   // What the comms thread would do: once a job is staged, receive into the other buffer.
   server.on_accept([&](fw::JobReceiver& r, char*, std::size_t) {
     server.set_receiver(&r == &rx ? rx2 : rx);
     return true;
   });
-  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
+  link::JobUploader up(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult a = up.upload(job_bytes(), 1);
   ASSERT_TRUE(a.accepted()) << a.reason;
   const Bytes second = test::make_link_test_job_bytes(150'000, 3);
@@ -993,7 +1004,7 @@ TEST_F(Memq, SecondUploadGoesToTheOtherBufferAndLeavesTheAcceptedJobAlone) {
   // The first upload's commit repeated (its ack lost) after the switch: the same verdict.
   AckListener acks;
   lcm.subscribe(link::kAckChannel, &AckListener::on, &acks);
-  const auto commit = link::make_commit(second, b.upload_id, 2, host_key().secret_key);
+  const auto commit = link::make_commit(test::test_cell(), second, b.upload_id, 2, host_key().secret_key);
   lcm.publish(link::kCommitChannel, &commit);
   while (lcm.handleTimeout(0) > 0) {
   }
@@ -1105,7 +1116,7 @@ int udpm_child() {
   fw::LinkServer::Options so;
   so.chunk_loss = 0.05;
   so.ack_loss = 0.2;
-  fw::LinkServer server(controller, rx, verifier, signer, so);
+  fw::LinkServer server(controller, test::test_cell(), rx, verifier, signer, so);
   std::atomic<bool> stop{false};
   std::thread comms([&] {
     while (!stop.load()) server.handle(20);
@@ -1117,7 +1128,7 @@ int udpm_child() {
   o.max_rounds = 20;
   o.chunk_loss = 0.1;
   o.loss_seed = 3;
-  link::JobUploader up(host, host_key().secret_key, controller_key().public_key, o);
+  link::JobUploader up(host, test::test_cell(), host_key().secret_key, controller_key().public_key, o);
   const link::UploadResult r = up.upload(job_bytes(), 1);
   stop = true;
   comms.join();
@@ -1163,12 +1174,12 @@ TEST(Udpm, UploadInAPrivateNetworkNamespace) {
 // hears REJECTED with the controller's reason, and the receiver is free for the next upload.
 TEST_F(Memq, AJobTheControllerRefusesIsRejectedWithItsReason) {
   ASSERT_TRUE(lcm.good());
-  fw::LinkServer server(lcm, rx, verifier, signer);
+  fw::LinkServer server(lcm, test::test_cell(), rx, verifier, signer);
   server.on_accept([&](fw::JobReceiver&, char* why, std::size_t n) {
     std::snprintf(why, n, "job robot 2 is 'robot9', the controller's is 'robot2'");
     return false;
   });
-  link::JobUploader up(lcm, host_key().secret_key, controller_key().public_key, small_chunks());
+  link::JobUploader up(lcm, test::test_cell(), host_key().secret_key, controller_key().public_key, small_chunks());
   const link::UploadResult r = up.upload(job_bytes(), 1);
   EXPECT_FALSE(r.accepted());
   EXPECT_NE(r.reason.find("robot9"), std::string::npos) << r.reason;

@@ -9,6 +9,7 @@
 #include "firmware/app/fw_runtime.hpp"
 #include "firmware/link/comms_thread.hpp"
 #include "support/temp_dir.hpp"
+#include "support/test_cell.hpp"
 
 #include <gtest/gtest.h>
 
@@ -31,8 +32,9 @@ struct ReplayState : ::testing::Test {
 
   /// The message the comms thread's construction throws with `o` (given the controller key
   /// unless `without_key`), or "" when it starts.
-  std::string refusal(CommsOptions o, bool without_key = false) {
+  std::string refusal(CommsOptions o, bool without_key = false, bool without_cell = false) {
     o.lcm_url = "memq://";
+    if (!without_cell) o.cell_id = test::test_cell();
     if (!without_key) o.controller_key = controller_key;
     try {
       CommsThread comms(o, rt.controller(), rt.store());
@@ -69,6 +71,17 @@ TEST_F(ReplayState, NoControllerKeyIsRefused) {
   const std::string m = refusal(o, true);
   EXPECT_TRUE(has(m, "no controller secret key")) << m;
   EXPECT_TRUE(has(m, "controller_secret_key_file")) << m;
+  EXPECT_EQ(refusal(o), "");
+}
+
+// Several cells on one group: a comms thread without a cell id would act on every cell's
+// messages, so it does not start.
+TEST_F(ReplayState, NoCellIdIsRefused) {
+  CommsOptions o;
+  o.no_replay_state = true;
+  const std::string m = refusal(o, false, true);
+  EXPECT_TRUE(has(m, "no cell id")) << m;
+  EXPECT_TRUE(has(m, "cell_id")) << m;
   EXPECT_EQ(refusal(o), "");
 }
 
