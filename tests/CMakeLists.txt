@@ -28,7 +28,7 @@ add_custom_command(OUTPUT "${COWELD_PAPER_CLEAR_LINUX_JOB}"
   COMMENT "coweld plan paper-clear --controller paper-linux.yaml: the tests' real-board job" VERBATIM)
 add_custom_target(coweld_test_paper_job DEPENDS "${COWELD_PAPER_JOB}" "${COWELD_PAPER_CLEAR_LINUX_JOB}")
 
-set(COWELD_SLOW_TESTS test_fw_runtime test_fw_controller_paths test_sim_scenario test_lcm_link test_two_process)
+set(COWELD_SLOW_TESTS test_fw_runtime test_fw_controller_paths test_sim_scenario test_lcm_link test_two_process test_two_cells)
 
 # Common tests link the RT-safe common code; those of the readers, models, link codec or
 # bus-load estimate (an include of common/files, model, link or can_bus_load) coweld_common.

@@ -5,6 +5,10 @@
 # the values below are placeholders for a typical wiring, not measured.
 format: coweld-fw/1
 name: paper-linux
+# The cell on the link (1..32 of a-z 0-9 -; default: name): the controller acts only on
+# messages for it, and the host names it (coweld ... --cell-id paper-linux, or --controller
+# THIS_FILE). Give each controller sharing a network its own.
+cell_id: paper-linux
 # s: 200 Hz, the paper's 5 ms cycle and the cells' planner.controller_period (a job must be
 # planned at this period: coweld plan CELL --controller THIS_FILE). Worst-case bus load 29.5 %
 # per robot bus at 1 Mbit/s (coweld busload; common/fieldbus/can_bus_load.cpp): SYNC 55 bits +
