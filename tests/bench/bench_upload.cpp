@@ -77,6 +77,7 @@ bool begin_cost(double mb, std::size_t chunk_kib) {
   std::vector<std::uint8_t> buffer(job.size());
   fw::JobReceiver rx(buffer, key.public_key, guard);
   link::BeginView v;
+  v.cell = test::test_cell();
   v.upload_id = 7;
   v.total_size = job.size();
   v.chunk_size = static_cast<std::uint32_t>(chunk);
