@@ -410,6 +410,7 @@ int monitor(const ListenOpts& o) {
     if (m.status()) print_status(*m.status());
     else std::cout << "no status yet\n";
     if (m.forged() + m.stale() > 0) std::cout << ignored_text(m.forged(), m.stale()).substr(2) << "\n";
+    if (m.foreign() > 0) std::cout << foreign_text(m.foreign()).substr(2) << "\n";
     if (m.telemetry()) {
       const auto& t = *m.telemetry();
       std::cout << "\n robot   |internal error| N   |wrench f| N    max|q_cmd - q| rad\n";
