@@ -28,6 +28,9 @@ void NullFtSensor::step(double now) noexcept {
     for (std::size_t i = 0; i < 6; ++i) {
       rec.counts[i] = static_cast<std::int32_t>(std::lround(wrench_[i] * (i < 3 ? counts_per_force_ : counts_per_torque_)));
     }
+    // A live converter's least significant bit: Tz toggles by one count (1e-5 N m at the
+    // default 1e5 counts per N m), so the controller's frozen-sensor check sees a sensor alive.
+    rec.counts[5] += static_cast<std::int32_t>(sequence_ & 1u);
     std::array<std::uint8_t, etherdaq::kRecordSize> out{};
     etherdaq::encode(rec, out);
     if (link_.send(out) == DatagramStatus::kOk) ++sent_;

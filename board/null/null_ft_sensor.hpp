@@ -24,7 +24,8 @@ class NullFtSensor {
     counts_per_force_ = counts_per_force;
     counts_per_torque_ = counts_per_torque;
   }
-  /// The constant load [N, N m] the sensor reads.
+  /// The constant load [N, N m] the sensor reads (Tz with its last count toggling, as a live
+  /// converter's does).
   void set_wrench(const std::array<double, 6>& w) noexcept { wrench_ = w; }
   /// Applies the pending requests, then sends the records due up to `now` [s].
   void step(double now) noexcept;

@@ -111,6 +111,13 @@ class RtCoreOnNullBoard : public ::testing::Test {
         fc.counts_per_force = fr.ft->counts_per_force;
         fc.counts_per_torque = fr.ft->counts_per_torque;
         robot->ft = std::make_unique<sim::SimFtServer>(robot->ft_pipe.b(), fc);
+        // No load, but a live sensor's noise (a few counts of Tz): the controller refuses a
+        // sensor whose counts froze.
+        robot->ft->set_wrench_source([](double t) {
+          Vec6 w = Vec6::Zero();
+          w[5] = 1e-4 * std::sin(2.0 * 3.141592653589793 * 37.0 * t);
+          return w;
+        });
         cc.robots[r].ft_link = &robot->ft_pipe.a();
         cc.robots[r].ft.port = etherdaq::kSensorPort;
       }
