@@ -11,6 +11,7 @@
 // cell's messages as foreign (`link_foreign_cell`, printed by `coweld status`); an unsigned
 // E-stop for cell-a leaves cell-b alone.
 #include "host/link/private_netns.hpp"
+#include "support/netns_child.hpp"
 #include "support/shell_run.hpp"
 
 #include <gtest/gtest.h>
@@ -32,17 +33,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kSkip = 77;
+constexpr const char* kChildName = "two-cells";
+constexpr int kSkip = coweld::test::kChildSkip;
 
 using coweld::test::sh;
-
-#define CHILD_CHECK(cond, what)                                              \
-  do {                                                                       \
-    if (!(cond)) {                                                           \
-      std::fprintf(stderr, "two-cells: %s\n", std::string(what).c_str());   \
-      return 1;                                                              \
-    }                                                                        \
-  } while (0)
 
 struct Cell {
   std::string id;
@@ -226,19 +220,5 @@ int child(const fs::path& dir) {
 }  // namespace
 
 TEST(TwoCells, TwoControllersOnOneGroupWeldTheirOwnJobsAtOnce) {
-  const fs::path dir = fs::temp_directory_path() / ("coweld-2c-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int rc = child(dir);
-    std::fflush(stderr);
-    ::_exit(rc);
-  }
-  int st = 0;
-  ::waitpid(pid, &st, 0);
-  const int rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  if (rc == kSkip) GTEST_SKIP() << "no private network namespace here (needs root / CAP_SYS_ADMIN)";
-  EXPECT_EQ(rc, 0) << "see the child's messages above; files in " << dir;
-  if (rc == 0) fs::remove_all(dir);
+  COWELD_RUN_NETNS_CHILD("coweld-2c-", child);
 }

@@ -11,6 +11,7 @@
 // CLI pins its public half with --controller-key, and a CLI that pins another key hears no
 // status at all (it ignores and counts what it cannot verify).
 #include "host/link/private_netns.hpp"
+#include "support/netns_child.hpp"
 #include "support/shell_run.hpp"
 
 #include <gtest/gtest.h>
@@ -31,17 +32,10 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr int kSkip = 77;
+constexpr const char* kChildName = "two-process";
+constexpr int kSkip = coweld::test::kChildSkip;
 
 using coweld::test::sh;
-
-#define CHILD_CHECK(cond, what)                                   \
-  do {                                                            \
-    if (!(cond)) {                                                \
-      std::fprintf(stderr, "two-process: %s\n", std::string(what).c_str()); \
-      return 1;                                                   \
-    }                                                             \
-  } while (0)
 
 nlohmann::json status(const std::string& coweld, const std::string& url, const std::string& board_pub) {
   // paper-sim.yaml has no cell_id: its name is the cell id.
@@ -158,19 +152,5 @@ int child(const fs::path& dir) {
 }  // namespace
 
 TEST(TwoProcess, UploadStartWeldOverUdpmInAPrivateNamespace) {
-  const fs::path dir = fs::temp_directory_path() / ("coweld-2p-" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const pid_t pid = ::fork();
-  ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int rc = child(dir);
-    std::fflush(stderr);
-    ::_exit(rc);
-  }
-  int st = 0;
-  ::waitpid(pid, &st, 0);
-  const int rc = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  if (rc == kSkip) GTEST_SKIP() << "no private network namespace here (needs root / CAP_SYS_ADMIN)";
-  EXPECT_EQ(rc, 0) << "see the child's messages above; files in " << dir;
-  if (rc == 0) fs::remove_all(dir);
+  COWELD_RUN_NETNS_CHILD("coweld-2p-", child);
 }
