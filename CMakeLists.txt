@@ -103,6 +103,13 @@ endfunction()
 # The shipped robot and cell files; the host finds robots by name here.
 set(COWELD_DATA_DIR "${CMAKE_CURRENT_SOURCE_DIR}/data")
 
+# libFuzzer targets (tests/fuzz, tools/fuzz): clang only, every library instrumented for
+# coverage with ASan + UBSan (fatal); only the fuzz targets and what they link are built.
+option(COWELD_FUZZ "libFuzzer targets in tests/fuzz (CC=clang CXX=clang++; see tools/fuzz)" OFF)
+if(COWELD_FUZZ)
+  include(tests/fuzz/fuzz_flags.cmake)
+endif()
+
 add_subdirectory(common)
 add_subdirectory(board)
 add_subdirectory(firmware)
