@@ -45,3 +45,9 @@ coweld_fuzz_target(fuzz_yaml_files coweld_fuzz_fw_app coweld_board_sim_devices)
 coweld_fuzz_target(fuzz_eds coweld_fuzz_fw_app)
 coweld_fuzz_target(fuzz_lcm_log coweld_fuzz_host)
 
+# The seed corpora and issue 18's reproducers (committed; run after a format change).
+add_executable(make_corpus "${CMAKE_CURRENT_SOURCE_DIR}/make_corpus.cpp")
+target_link_libraries(make_corpus PRIVATE coweld_fuzz_host coweld_warnings)
+target_include_directories(make_corpus PRIVATE "${PROJECT_SOURCE_DIR}")
+target_compile_definitions(make_corpus PRIVATE COWELD_FUZZ_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+add_dependencies(coweld_fuzz make_corpus)
