@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
+#include <initializer_list>
+#include <limits>
 
 #include "host/report/gnuplot.hpp"
 #include "host/report/rms_max.hpp"
@@ -51,6 +53,16 @@ namespace {
 double norm3(const double* v) { return std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]); }
 
 using Acc = report::RmsMax;
+
+/// The sum of a log's counters (an untrusted file: they may be anything), saturating at the
+/// range of long instead of overflowing.
+long saturated_sum(std::initializer_list<std::int64_t> values) {
+  long sum = 0;
+  for (const std::int64_t v : values) {
+    if (__builtin_add_overflow(sum, v, &sum)) return v > 0 ? std::numeric_limits<long>::max() : std::numeric_limits<long>::min();
+  }
+  return sum;
+}
 
 bool is_transfer_row(const coweld_lcm::telemetry_t& t, int r) {
   const auto& e = t.internal_error[static_cast<std::size_t>(r)];
@@ -139,7 +151,7 @@ RunMetrics run_metrics(const RunLog& log, const std::vector<std::string>& names)
     m.telemetry_dropped = static_cast<long>(s.telemetry_dropped);
     m.ik_failures = static_cast<long>(s.ik_failures);
     m.limit_clamps = static_cast<long>(s.limit_clamps);
-    m.link_rejected = static_cast<long>(s.link_unsigned + s.link_forged + s.link_replayed + s.link_truncated);
+    m.link_rejected = saturated_sum({s.link_unsigned, s.link_forged, s.link_replayed, s.link_truncated});
   }
   return m;
 }

@@ -11,6 +11,7 @@
 #include "common/link/signing.hpp"
 #include "host/link/job_uploader.hpp"
 #include "host/link/lcm_decode.hpp"
+#include "host/link/run_report.hpp"
 #include "host/link/status_listener.hpp"
 
 #include <coweld_lcm/job_ack_t.hpp>
@@ -22,6 +23,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace coweld::link {
@@ -148,6 +150,27 @@ TEST(MalformedAnswers, StatusListenerCountsTheBadStatusAndTakesTheNextGoodOne) {
   EXPECT_EQ(listener.undecodable(), 2u);
   EXPECT_EQ(listener.forged(), 1u);
   EXPECT_FALSE(listener.telemetry().has_value());
+}
+
+// Found by tests/fuzz/fuzz_lcm_log: `coweld report` summed a recorded status's four link
+// counters in int64, so a log (an untrusted file) whose counters are large overflowed a signed
+// integer (undefined behaviour; in practice a negative "link messages rejected"). The sum now
+// saturates.
+TEST(MalformedAnswers, ReportSaturatesTheLinkCountersOfALog) {
+  RunLog log;
+  coweld_lcm::status_t s{};
+  s.state_name = "Idle";
+  s.fault_text = "";
+  s.link_unsigned = 5495623262700018834;
+  s.link_forged = 4995708431131213824;
+  s.link_replayed = 1;
+  log.status.push_back(s);
+  EXPECT_EQ(run_metrics(log).link_rejected, std::numeric_limits<long>::max());
+  log.status.back().link_unsigned = 2;
+  log.status.back().link_forged = 3;
+  log.status.back().link_replayed = 4;
+  log.status.back().link_truncated = 5;
+  EXPECT_EQ(run_metrics(log).link_rejected, 14);
 }
 
 }  // namespace
