@@ -6,6 +6,7 @@
 # FCL, assimp, ...); the fuzz build compiles only the host files that hold a decoder and what
 # they call. Likewise the two readers of firmware/app (coweld_fw_app links both boards).
 add_library(coweld_fuzz_host STATIC
+  "${PROJECT_SOURCE_DIR}/host/calib/chain_record.cpp"
   "${PROJECT_SOURCE_DIR}/host/job/job_codec.cpp"
   "${PROJECT_SOURCE_DIR}/host/map/point_cloud.cpp"
   "${PROJECT_SOURCE_DIR}/host/link/answer_freshness.cpp"

@@ -4,7 +4,8 @@
 // how it reads its input). Run once after a format change and commit the result:
 //   build-fuzz/fuzz/make_corpus tests/fuzz
 // The signatures in these files are made with keys generated here: the targets generate their
-// own, so nothing committed verifies there (the point: the fuzzer cannot sign).
+// own, so nothing committed verifies there (the point: the fuzzer cannot sign). A file that
+// exists is kept (the signatures differ at every run): delete a folder to write it again.
 #include "common/fieldbus/etherdaq_protocol.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
@@ -45,6 +46,7 @@ fs::path out_root;
 
 void put(const std::string& kind, const std::string& target, const std::string& name, const Bytes& b) {
   const fs::path p = out_root / kind / target / name;
+  if (fs::exists(p)) return;
   fs::create_directories(p.parent_path());
   std::ofstream(p, std::ios::binary).write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size()));
 }
@@ -141,6 +143,22 @@ void job_and_link() {
   coweld_lcm::status_request_t rq{};
   rq.nonce = 12345;
   seed("fuzz_link_messages", "status-request", prefixed(4, encode(rq)));
+  // The controller's own answers (fields read in order, fuzz_link_messages.cpp): a status in
+  // Fault with a joint-limit cause, a telemetry of three robots.
+  Bytes status_fields(160, 0);
+  status_fields[16] = 6;  // state
+  status_fields[17] = 3;  // fault kind
+  seed("fuzz_link_messages", "controller-status", prefixed(5, status_fields));
+  Bytes telemetry_fields(8 + 8 + 8 + 1, 0);
+  telemetry_fields.push_back(3);  // robot_count
+  telemetry_fields.push_back(2);  // transfer_count
+  for (int r = 0; r < 3; ++r)
+    for (int i = 0; i < 13; ++i) {
+      const double v = 0.25 * (r + 1) + 0.01 * i;
+      const auto* b = reinterpret_cast<const std::uint8_t*>(&v);
+      telemetry_fields.insert(telemetry_fields.end(), b, b + 8);
+    }
+  seed("fuzz_link_messages", "controller-telemetry", prefixed(6, telemetry_fields));
 
   // fuzz_link_sequence opcodes (fuzz_link_sequence.cpp): begin job0 id1 chunk 1000 fresh;
   // every chunk; commit with the begin's sequence; start signed.
