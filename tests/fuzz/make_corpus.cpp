@@ -200,6 +200,15 @@ void job_and_link() {
   Bytes r2{0};
   answer(r2, 0, st);
   regression("fuzz_host_answers", "issue18-status-string-length-minus-1", r2);
+  // Found by fuzz_host_answers: a string length of INT32_MIN (length - 1 wraps to INT32_MAX in
+  // lcm-gen's decoder: a 2 GiB copy, a crash no catch stops), in a status and in an ack.
+  Bytes st_min = encode(a_status());
+  const auto at_min = std::search(st_min.begin(), st_min.end(), marker, marker + 6);
+  at_min[0] = 0x80;  // 0x80000000
+  at_min[3] = 0x00;
+  Bytes r3{0};
+  answer(r3, 0, st_min);
+  regression("fuzz_host_answers", "status-string-length-int32-min", r3);
 
   // LCM logs: a status, a telemetry and another channel's event; then the bad status in a log.
   const fs::path tmp = fs::temp_directory_path() / "coweld-make-corpus.lcmlog";
@@ -225,6 +234,7 @@ void job_and_link() {
        write_log({{link::kStatusChannel, encode(a_status())}, {link::kTelemetryChannel, encode(a_telemetry())},
                   {"OTHER", Bytes{1, 2, 3}}, {link::kTelemetryChannel, encode(t2)}}));
   regression("fuzz_lcm_log", "issue18-status-string-length-minus-1", write_log({{link::kStatusChannel, st}}));
+  regression("fuzz_lcm_log", "status-string-length-int32-min", write_log({{link::kStatusChannel, st_min}}));
   regression("fuzz_lcm_log", "issue18-ack-missing-count-minus-1", write_log({{link::kAckChannel, neg_bytes}, {link::kTelemetryChannel, Bytes(100, 0xff)}}));
   fs::remove(tmp);
 }

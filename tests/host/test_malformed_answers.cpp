@@ -24,6 +24,7 @@
 #include <chrono>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace coweld::link {
@@ -150,6 +151,54 @@ TEST(MalformedAnswers, StatusListenerCountsTheBadStatusAndTakesTheNextGoodOne) {
   EXPECT_EQ(listener.undecodable(), 2u);
   EXPECT_EQ(listener.forged(), 1u);
   EXPECT_FALSE(listener.telemetry().has_value());
+}
+
+/// `b` with the int32 length before the string `text` (as encoded: text + NUL) set to `value`.
+void patch_string_length(Bytes& b, const std::string& text, std::uint32_t value) {
+  Bytes needle{static_cast<std::uint8_t>((text.size() + 1) >> 24), static_cast<std::uint8_t>((text.size() + 1) >> 16),
+               static_cast<std::uint8_t>((text.size() + 1) >> 8), static_cast<std::uint8_t>(text.size() + 1)};
+  needle.insert(needle.end(), text.begin(), text.end());
+  needle.push_back(0);
+  const auto at = std::search(b.begin(), b.end(), needle.begin(), needle.end());
+  ASSERT_NE(at, b.end()) << text;
+  for (int i = 0; i < 4; ++i) at[i] = static_cast<std::uint8_t>(value >> (8 * (3 - i)));
+}
+
+// Found by tests/fuzz/fuzz_host_answers: a string length of INT32_MIN. lcm-gen's decoder checks
+// length > remaining (false for a negative one) and then assigns length - 1 bytes: for -1 that
+// is a huge size_t and std::string throws (the issue 18 case, caught), but INT32_MIN - 1
+// overflows int and wraps to INT32_MAX, and assign copies 2 GiB from a message of a few
+// hundred bytes: a crash no catch stops, in coweld upload (the ack's reason), status / monitor
+// and report (the status's two strings; a log file needs no signature at all).
+TEST(MalformedAnswers, DecodeMessageRefusesAStringLengthOfInt32Min) {
+  coweld_lcm::job_ack_t ack{};
+  ack.upload_id = 7;
+  ack.missing_count = 2;
+  ack.missing = {3, 4};
+  ack.reason = "why";
+  Bytes a = encode(ack);
+  coweld_lcm::job_ack_t decoded;
+  ASSERT_TRUE(decode_message(a.data(), a.size(), decoded));
+  EXPECT_EQ(decoded.reason, "why");
+  patch_string_length(a, "why", 0x80000000u);
+  EXPECT_FALSE(decode_message(a.data(), a.size(), decoded));
+
+  coweld_lcm::status_t st{};
+  st.state_name = "Weld";
+  st.fault_text = "joint limit";
+  const Bytes good = encode(st);
+  coweld_lcm::status_t s;
+  ASSERT_TRUE(decode_message(good.data(), good.size(), s));
+  EXPECT_EQ(s.state_name, "Weld");
+  EXPECT_EQ(s.fault_text, "joint limit");
+  for (const std::string& field : {std::string("Weld"), std::string("joint limit")}) {
+    Bytes bad = good;
+    patch_string_length(bad, field, 0x80000000u);
+    EXPECT_FALSE(decode_message(bad.data(), bad.size(), s)) << field;
+    bad = good;
+    patch_string_length(bad, field, 0);  // LCM writes the NUL: a length is at least 1
+    EXPECT_FALSE(decode_message(bad.data(), bad.size(), s)) << field;
+  }
 }
 
 // Found by tests/fuzz/fuzz_lcm_log: `coweld report` summed a recorded status's four link
