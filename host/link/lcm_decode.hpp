@@ -64,20 +64,21 @@ bool strings_fit(const T*, const std::uint8_t*, std::size_t) noexcept {
   return true;
 }
 
-/// job_ack_t: fingerprint 8, upload_id 8, state 1, received 4, count 4, sequence 8,
+/// job_ack_t: fingerprint 8, cell_id 32, upload_id 8, state 1, received 4, count 4, sequence 8,
 /// missing_total 4, missing_count 2, missing[missing_count] x 4, then reason.
 inline bool strings_fit(const coweld_lcm::job_ack_t*, const std::uint8_t* p, std::size_t n) noexcept {
   Cursor c{p, n};
   std::int16_t missing = 0;
-  return c.skip(8 + 8 + 1 + 4 + 4 + 8 + 4) && c.i16(missing) && missing >= 0 &&
+  return c.skip(8 + 32 + 8 + 1 + 4 + 4 + 8 + 4) && c.i16(missing) && missing >= 0 &&
          c.skip(4 * static_cast<std::size_t>(missing)) && c.string();
 }
 
-/// status_t: fingerprint 8, cycle 8, t 8, state 1, state_name, fault_kind 1, fault_robot,
-/// fault_axis, fault_sensor 2 each, fault_measured, fault_limit, fault_cycle 8 each, fault_text.
+/// status_t: fingerprint 8, cell_id 32, cycle 8, t 8, state 1, state_name, fault_kind 1,
+/// fault_robot, fault_axis, fault_sensor 2 each, fault_measured, fault_limit, fault_cycle 8
+/// each, fault_text.
 inline bool strings_fit(const coweld_lcm::status_t*, const std::uint8_t* p, std::size_t n) noexcept {
   Cursor c{p, n};
-  return c.skip(8 + 8 + 8 + 1) && c.string() && c.skip(1 + 2 + 2 + 2 + 8 + 8 + 8) && c.string();
+  return c.skip(8 + 32 + 8 + 8 + 1) && c.string() && c.skip(1 + 2 + 2 + 2 + 8 + 8 + 8) && c.string();
 }
 
 }  // namespace lcm_wire
