@@ -195,9 +195,10 @@ set(CPACK_DEBIAN_FW_PACKAGE_CONTROL_STRICT_PERMISSION ON)
 set(CPACK_DEBIAN_HOST_PACKAGE_NAME coweld-host)
 set(CPACK_DEBIAN_HOST_DESCRIPTION "coweld host tools: plan, check, upload and monitor welding jobs
 The coweld command line: cell planning (GA), OctoMap collision checks, the job compiler
-and signer, the uploader and monitor over LCM, the in-process simulation, tools/flash.")
-set(CPACK_DEBIAN_HOST_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18), libinih1 (>= 55), liboctomap1.9 (>= 1.9.7), libfcl0.7 (>= 0.7.0), libccd2 (>= 2.0), liburdfdom-model3.0 (>= 3.0.1), libassimp5 (>= 5.2.5), coweld-fw (= ${PROJECT_VERSION})")
-set(CPACK_DEBIAN_HOST_PACKAGE_RECOMMENDS "openssh-client")
+and signer, the uploader and monitor over LCM, the in-process simulation, the 3D view
+(three.js from libjs-three; its stills through chromium), tools/flash.")
+set(CPACK_DEBIAN_HOST_PACKAGE_DEPENDS "${COWELD_DEB_BASE}, liblcm1 (>= 1.3), libglib2.0-0 (>= 2.74), libsodium23 (>= 1.0.18), libinih1 (>= 55), liboctomap1.9 (>= 1.9.7), libfcl0.7 (>= 0.7.0), libccd2 (>= 2.0), liburdfdom-model3.0 (>= 3.0.1), libassimp5 (>= 5.2.5), libjs-three, coweld-fw (= ${PROJECT_VERSION})")
+set(CPACK_DEBIAN_HOST_PACKAGE_RECOMMENDS "openssh-client, chromium")
 # tests/cli/test_busload_cli.cpp (DebDepends) checks that these lists name the package of
 # every library the built programs NEED (dpkg -S), so a library linked later is not forgotten.
 include(CPack)
