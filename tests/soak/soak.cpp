@@ -9,7 +9,7 @@
 // Every `--sample-seconds` it prints one row: cycles and episodes so far, resident memory,
 // open file descriptors, the most telemetry samples waiting in the ring at one drain, and the
 // wall time of a cycle (controller + simulated cell) at the 50th, 99th and 100th percentile.
-// At the end it compares the last row with the first (taken after a warm-up run): resident
+// At the end it compares the last row with the first after the warm-up runs (10): resident
 // memory may grow by at most --rss-bound-kib (default 2048: allocator slack, not a leak per
 // episode), the descriptors not at all, and no telemetry sample may have been dropped; exit 0
 // when flat, 1 when not, 2 on a usage error.
@@ -47,6 +47,7 @@ struct Options {
   double sample_seconds = 60.0;
   long rss_bound_kib = 2048;
   std::uint32_t seed = 1;
+  std::uint64_t warmup_episodes = 10;
 };
 
 long rss_kib() {
@@ -79,9 +80,10 @@ class Soak {
     const auto end = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.minutes * 60.0));
     std::printf("%8s %11s %8s %9s %4s %5s %9s %9s %9s  %s\n", "t [s]", "cycles", "episodes", "rss [KiB]", "fds",
                 "ring", "p50 [us]", "p99 [us]", "max [us]", "faults so far");
-    // The first run is the warm-up (the allocator's and the libraries' one-off growth): the
-    // first row, the baseline, comes after it.
-    if (!episode()) return 1;
+    // The first runs are the warm-up: the allocator settles (each controller allocates its job
+    // store and rings, about 75 MB, and frees them; glibc's heap reaches its plateau over the
+    // first runs: +10.6 MB between the first run and the twenty-first in one measurement, then
+    // +0.2 MB in the next hundred). The baseline is the first row after the warm-up.
     bool first = true;
     long rss0 = 0, fds0 = 0;
     double last_row = -1.0;
@@ -90,7 +92,7 @@ class Soak {
       if (now >= next_sample) {
         last_row = std::chrono::duration<double>(now - t0).count();
         sample(last_row);
-        if (first) {
+        if (first && episodes_ >= o_.warmup_episodes) {
           rss0 = rss_last_;
           fds0 = fds_last_;
           first = false;
@@ -102,6 +104,11 @@ class Soak {
     }
     const double t_end = std::chrono::duration<double>(Clock::now() - t0).count();
     if (t_end - last_row >= 1.0) sample(t_end);
+    if (first) {
+      std::printf("soak: the run ended within its %llu warm-up runs: nothing to compare\n",
+                  static_cast<unsigned long long>(o_.warmup_episodes));
+      return 1;
+    }
     const long grew = rss_last_ - rss0;
     const bool flat = grew <= o_.rss_bound_kib && fds_last_ == fds0 && dropped_ == 0;
     std::printf("soak: %llu cycles, %llu episodes (%llu reset to JobLoaded, %llu resets refused), %llu telemetry "
@@ -268,9 +275,11 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     double v = 0;
-    if (i + 1 < argc && (a == "--minutes" || a == "--sample-seconds" || a == "--rss-bound-kib" || a == "--seed") &&
+    if (i + 1 < argc &&
+        (a == "--minutes" || a == "--sample-seconds" || a == "--rss-bound-kib" || a == "--seed" || a == "--warmup-runs") &&
         number(argv[i + 1], v)) {
       ++i;
+      if (a == "--warmup-runs") o.warmup_episodes = static_cast<std::uint64_t>(v);
       if (a == "--minutes") o.minutes = v;
       if (a == "--sample-seconds") o.sample_seconds = v;
       if (a == "--rss-bound-kib") o.rss_bound_kib = static_cast<long>(v);
@@ -278,12 +287,12 @@ int main(int argc, char** argv) {
     } else {
       std::fprintf(stderr,
                    "coweld-soak: bad argument '%s'\nusage: coweld-soak [--minutes M] [--sample-seconds S] "
-                   "[--rss-bound-kib K] [--seed N]  (every value > 0)\n",
+                   "[--rss-bound-kib K] [--seed N] [--warmup-runs N]  (every value > 0)\n",
                    a.c_str());
       return 2;
     }
   }
-  if (o.minutes > 24 * 60 || o.sample_seconds > 3600 || o.rss_bound_kib > (1L << 30)) {
+  if (o.minutes > 24 * 60 || o.sample_seconds > 3600 || o.rss_bound_kib > (1L << 30) || o.warmup_episodes > 100000) {
     std::fprintf(stderr, "coweld-soak: --minutes at most 1440, --sample-seconds at most 3600\n");
     return 2;
   }
