@@ -4,22 +4,12 @@
 // code that handles them rather than the "not for us" return), then DLC and data.
 
 #include "common/fieldbus/can_frame.hpp"
+#include "tests/fuzz/byte_reader.hpp"
 
 #include <algorithm>
 #include <cstdint>
 
 namespace coweld::fuzz {
-
-struct ByteReader {
-  const std::uint8_t* p;
-  std::size_t n;
-  bool empty() const { return n == 0; }
-  std::uint8_t u8() {
-    if (n == 0) return 0;
-    --n;
-    return *p++;
-  }
-};
 
 /// A frame "from" `node` (or any id): TPDO1..4, SDO reply, heartbeat / boot-up, EMCY, an
 /// error report, or a raw 11-bit id; DLC 0..8; data from the input.

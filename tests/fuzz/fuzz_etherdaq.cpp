@@ -12,6 +12,8 @@
 #include "common/fieldbus/etherdaq_protocol.hpp"
 #include "firmware/fieldbus/ft_sensor_driver.hpp"
 
+#include "tests/fuzz/byte_reader.hpp"
+
 #include <array>
 #include <cmath>
 #include <cstdio>
@@ -28,17 +30,7 @@ namespace {
 constexpr double kMaxForce = 400.0;
 constexpr double kMaxTorque = 40.0;
 
-struct Reader {
-  const std::uint8_t* p;
-  std::size_t n;
-  bool empty() const { return n == 0; }
-  std::uint8_t u8() {
-    if (n == 0) return 0;
-    --n;
-    return *p++;
-  }
-  std::uint32_t u32() { return u8() | (u8() << 8) | (u8() << 16) | (static_cast<std::uint32_t>(u8()) << 24); }
-};
+using Reader = coweld::fuzz::ByteReader;
 
 void check_codec(std::span<const std::uint8_t> bytes) {
   namespace ed = coweld::etherdaq;

@@ -14,6 +14,7 @@
 //   - an upload against acks the fuzzer wrote never reports an accepted job whose acks were
 //     not for its upload id.
 #include "common/link/answer_signing.hpp"
+#include "tests/support/test_cell.hpp"
 #include "common/link/link_protocol.hpp"
 #include "host/link/job_uploader.hpp"
 #include "host/link/lcm_decode.hpp"
@@ -65,7 +66,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!lcm.good()) broken(kTarget, "memq:// LCM not good");
   while (lcm.handleTimeout(0) > 0) {
   }
-  link::StatusListener listener(lcm, fuzz::controller_keys().public_key, true);
+  link::StatusListener listener(lcm, coweld::test::test_cell(), fuzz::controller_keys().public_key, true);
   std::size_t at = 1;
   std::uint64_t undecodable = 0;
   std::vector<Bytes> acks;
@@ -112,7 +113,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     o.upload_id = 42;
     o.max_rounds = 1;
     o.ack_timeout = std::chrono::milliseconds(1);
-    link::JobUploader uploader(lcm, fuzz::host_keys().secret_key, fuzz::controller_keys().public_key, o);
+    link::JobUploader uploader(lcm, coweld::test::test_cell(), fuzz::host_keys().secret_key, fuzz::controller_keys().public_key, o);
     for (const Bytes& a : acks) lcm.publish(link::kAckChannel, a.data(), static_cast<unsigned>(a.size()));
     const Bytes job(3000, 0x11);
     const link::UploadResult r = uploader.upload(job, 1);

@@ -17,6 +17,7 @@
 // the host's StatusListener. Invariant: whatever the controller publishes, the host verifies,
 // decodes and takes (none forged, none undecodable).
 #include "tests/fuzz/link_harness.hpp"
+#include "tests/support/test_cell.hpp"
 #include "firmware/link/link_messages.hpp"
 #include "host/link/status_listener.hpp"
 
@@ -80,7 +81,7 @@ struct Fields {
 void answers(const std::uint8_t* data, std::size_t size, bool telemetry) {
   using namespace coweld;
   fuzz::LinkHarness h(kTarget);
-  link::StatusListener listener(h.lcm, fuzz::controller_keys().public_key, true);
+  link::StatusListener listener(h.lcm, coweld::test::test_cell(), fuzz::controller_keys().public_key, true);
   Fields in{data, size};
   if (!telemetry) {
     ControllerStatus s;

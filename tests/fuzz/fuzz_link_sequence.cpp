@@ -19,9 +19,12 @@
 //     upload id (never the signed garbage, never a mix of two uploads' chunks), and opens;
 //   - every ack verifies and decodes; an ACCEPTED ack names an upload of a valid job.
 #include "tests/fuzz/link_harness.hpp"
+#include "tests/support/test_cell.hpp"
 #include "tests/support/link_test_job.hpp"
 #include "host/link/signed_messages.hpp"
 #include "common/rt/crc32.hpp"
+
+#include "tests/fuzz/byte_reader.hpp"
 
 #include <algorithm>
 #include <array>
@@ -50,17 +53,7 @@ const Jobs& jobs() {
 }
 constexpr std::array<std::size_t, 4> kChunkSizes{256, 1000, 4096, 65536};
 
-struct Reader {
-  const std::uint8_t* p;
-  std::size_t n;
-  bool empty() const { return n == 0; }
-  std::uint8_t u8() {
-    if (n == 0) return 0;
-    --n;
-    return *p++;
-  }
-  std::uint16_t u16() { return static_cast<std::uint16_t>(u8() | (u8() << 8)); }
-};
+using Reader = coweld::fuzz::ByteReader;
 
 template <class T>
 Bytes encode(const T& m) {
@@ -154,7 +147,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const auto known = begun.find({id, seq});
         if (known != begun.end() && known->second != job) break;  // one job per (id, sequence)
         begun[{id, seq}] = job;
-        const Bytes b = encode(link::make_begin(jobs().bytes[static_cast<std::size_t>(job)], id, chunk, seq, host.secret_key));
+        const Bytes b = encode(link::make_begin(coweld::test::test_cell(), jobs().bytes[static_cast<std::size_t>(job)], id, chunk, seq, host.secret_key));
         send(0, b, true);
         if (h.receiver->upload_id() == id && h.receiver->begin_sequence() == seq) {
           uploads[id] = Upload{job, chunk, seq};
@@ -182,7 +175,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const auto u = uploads.find(id);
         const int job = u != uploads.end() ? u->second.job : in.u8() % 3;
         const std::uint64_t seq = in.u8() < 200 && u != uploads.end() ? u->second.sequence : pick_sequence(in);
-        send(2, encode(link::make_commit(jobs().bytes[static_cast<std::size_t>(job)], id, seq, host.secret_key)), true);
+        send(2, encode(link::make_commit(coweld::test::test_cell(), jobs().bytes[static_cast<std::size_t>(job)], id, seq, host.secret_key)), true);
         break;
       }
       case 4: {  // command
@@ -191,7 +184,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         const std::uint64_t seq = pick_sequence(in);
         const std::uint64_t id = in.u8() % 4;
         if (is_signed) signed_commands.insert({static_cast<std::int8_t>(kind), seq, id});
-        send(3, encode(link::make_command(kind, seq, id, is_signed ? &host.secret_key : nullptr)), true);
+        send(3, encode(link::make_command(coweld::test::test_cell(), kind, seq, id, is_signed ? &host.secret_key : nullptr)), true);
         break;
       }
       case 5: {  // replay

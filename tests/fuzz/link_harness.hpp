@@ -8,6 +8,7 @@
 // server publishes is collected, verified with the controller key and decoded.
 
 #include "common/job/job_view.hpp"
+#include "tests/support/test_cell.hpp"
 #include "common/link/answer_signing.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
@@ -74,7 +75,7 @@ struct LinkHarness {
     }
     receiver = std::make_unique<fw::JobReceiver>(std::span<std::uint8_t>(buffer), host_keys().public_key,
                                                  guard, options);
-    server = std::make_unique<fw::LinkServer>(lcm, *receiver, verifier, signer);
+    server = std::make_unique<fw::LinkServer>(lcm, coweld::test::test_cell(), *receiver, verifier, signer);
     server->on_command([this](const fw::CommandCheck& c) { checks.push_back(c); });
     ack_sub = lcm.subscribe(link::kAckChannel, &LinkHarness::on_ack, this);
   }

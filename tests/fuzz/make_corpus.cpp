@@ -7,6 +7,7 @@
 // own, so nothing committed verifies there (the point: the fuzzer cannot sign). A file that
 // exists is kept (the signatures differ at every run): delete a folder to write it again.
 #include "common/fieldbus/etherdaq_protocol.hpp"
+#include "tests/support/test_cell.hpp"
 #include "common/link/link_protocol.hpp"
 #include "common/link/signing.hpp"
 #include "common/rt/crc32.hpp"
@@ -125,7 +126,7 @@ void job_and_link() {
   seed("fuzz_job_view", "job-bad-crc", bad_crc);
 
   const KeyPair host = generate_key_pair();
-  const auto begin = link::make_begin(job_a, 1, 1000, 1, host.secret_key);
+  const auto begin = link::make_begin(coweld::test::test_cell(), job_a, 1, 1000, 1, host.secret_key);
   seed("fuzz_link_messages", "begin", prefixed(0, encode(begin)));
   link::ChunkView c;
   c.upload_id = 1;
@@ -137,9 +138,9 @@ void job_and_link() {
   Bytes wire;
   link::encode_chunk(c, wire);
   seed("fuzz_link_messages", "chunk", prefixed(1, wire));
-  seed("fuzz_link_messages", "commit", prefixed(2, encode(link::make_commit(job_a, 1, 1, host.secret_key))));
-  seed("fuzz_link_messages", "command-start", prefixed(3, encode(link::make_command(CommandKind::kStart, 2, 0, &host.secret_key))));
-  seed("fuzz_link_messages", "command-stop-unsigned", prefixed(3, encode(link::make_command(CommandKind::kStop, 3, 0, nullptr))));
+  seed("fuzz_link_messages", "commit", prefixed(2, encode(link::make_commit(coweld::test::test_cell(), job_a, 1, 1, host.secret_key))));
+  seed("fuzz_link_messages", "command-start", prefixed(3, encode(link::make_command(coweld::test::test_cell(), CommandKind::kStart, 2, 0, &host.secret_key))));
+  seed("fuzz_link_messages", "command-stop-unsigned", prefixed(3, encode(link::make_command(coweld::test::test_cell(), CommandKind::kStop, 3, 0, nullptr))));
   coweld_lcm::status_request_t rq{};
   rq.nonce = 12345;
   seed("fuzz_link_messages", "status-request", prefixed(4, encode(rq)));
