@@ -129,7 +129,7 @@ set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${CMAKE_CURRENT_BINAR
 # with random faults, sampling memory, descriptors, ring fill and cycle times. Not a ctest test
 # (it runs for minutes); tools/soak builds and runs it, `tools/run test` for 2 minutes.
 add_executable(coweld_soak soak/soak.cpp)
-target_link_libraries(coweld_soak PRIVATE ${coweld_layer_libs_integration} GTest::gtest coweld_warnings)
+target_link_libraries(coweld_soak PRIVATE ${coweld_layer_libs_integration} coweld_warnings)
 target_include_directories(coweld_soak PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}")
 add_dependencies(coweld_soak coweld_test_paper_job)
 target_compile_definitions(coweld_soak PRIVATE COWELD_PAPER_JOB="${COWELD_PAPER_JOB}"

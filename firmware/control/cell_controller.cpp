@@ -19,7 +19,7 @@ void put(Values6& out, const V& v) noexcept {
 /// Refuses job limits wider than the controller's own model's (admission, not RT): writes the
 /// first such axis into why and returns true, or false when none is wider.
 bool wider_limit(const JointLimits& job, const JointLimits& own, char* why, std::size_t n,
-                        const char* robot) noexcept {
+                 const char* robot) noexcept {
   constexpr double kTol = 1e-9;  // the job file stores the same doubles; only real widening counts
   for (int a = 0; a < kAxes; ++a) {
     const char* what = nullptr;

@@ -32,7 +32,6 @@ int first_exceeding(const Vec6& value, const Vec6& limit) noexcept {
   return -1;
 }
 
-
 // The first sensor whose wrench (or wrench rate) exceeds `limit` on an axis, as a cause naming
 // the sensor, the robot it is mounted on and the axis.
 std::optional<FaultCause> first_sensor_exceeding(FaultKind k, const SafetyInputs& in,

@@ -36,6 +36,7 @@ namespace fs = std::filesystem;
 struct Cell {
   sim::SimCellBoard& board;
   CellController& c;
+  const FwConfig& config;
 };
 using Inject = void (*)(Cell&);
 
@@ -72,8 +73,6 @@ constexpr std::uint32_t kForce =
     K(FaultKind::kContactForce) | K(FaultKind::kWrenchRate) | K(FaultKind::kInternalForceError) |
     K(FaultKind::kExternalForceError);
 constexpr std::int64_t kMs = 1'000'000;
-// 1 rad of joint travel in encoder counts (the sim drives' 2^20 counts per revolution).
-constexpr double kCountsPerRad = 1048576.0 / 6.283185307179586;
 
 const FaultRow kFaultMatrix[] = {
     // ---- force/torque sensors ----
@@ -130,7 +129,11 @@ const FaultRow kFaultMatrix[] = {
      .kinds = K(FaultKind::kFollowingError) | K(FaultKind::kDriveFault) | kForce},
     {.name = "joint_limit_in_weld", .fault = "robot1 J2's encoder reads 4 rad off (past its limit)",
      .phase = State::kWeld, .after = 100,
-     .inject = [](Cell& c) { c.board.drives(0).drive(1).offset_encoder(static_cast<std::int32_t>(4.0 * kCountsPerRad)); },
+     .inject =
+         [](Cell& c) {
+           const double counts_per_rad = c.config.robots[0].counts_per_rad[1];
+           c.board.drives(0).drive(1).offset_encoder(static_cast<std::int32_t>(4.0 * counts_per_rad));
+         },
      .expect = State::kFault, .bound = 5,
      .kinds = K(FaultKind::kJointPosition) | K(FaultKind::kJointSpeed) | K(FaultKind::kFollowingError)},
     // ---- the controller's own timing ----
@@ -186,7 +189,7 @@ class FaultMatrix : public test::RunningCell, public ::testing::WithParamInterfa
     if (GetParam().phase == State::kJobLoaded) return;
     start();
   }
-  Cell cell() { return Cell{board(), c()}; }
+  Cell cell() { return Cell{board(), c(), rt_->config()}; }
 };
 
 TEST_P(FaultMatrix, ReachesItsStateWithinItsBoundAndLosesNothing) {
@@ -211,29 +214,27 @@ TEST_P(FaultMatrix, ReachesItsStateWithinItsBoundAndLosesNothing) {
   const std::uint64_t dropped_before = c().telemetry_dropped();
 
   row.inject(cl);
-  int n = 0;
+  int n = 0;  // cycles since the injection
+  const auto step = [&] {
+    run(1);
+    ++n;
+    if (row.recover != nullptr && n == row.recover_after) row.recover(cl);
+  };
   if (row.holds) {
-    for (; n < row.bound; ++n) {
-      run(1);
+    while (n < row.bound) {
+      step();
       ASSERT_EQ(c().state(), row.expect) << "after " << n << " cycles: " << describe(*rt_);
     }
     std::printf("%-30s rides through: %s for %d cycles\n", row.name, to_string(c().state()), n);
   } else {
-    while (c().state() != row.expect && n < row.bound + 50) {
-      run(1);
-      ++n;
-      if (row.recover != nullptr && n == row.recover_after) row.recover(cl);
-    }
+    while (c().state() != row.expect && n < row.bound + 50) step();
     ASSERT_EQ(c().state(), row.expect) << describe(*rt_);
     EXPECT_LE(n, row.bound) << "cycles from the injection";
     const FaultKind k = c().machine().latched_cause().kind;
     EXPECT_TRUE(row.kinds == 0 || (row.kinds & K(k)) != 0) << describe(*rt_);
     std::printf("%-30s -> %s after %d cycles (bound %d)\n", row.name, describe(*rt_).c_str(), n, row.bound);
   }
-  for (int k = n; k < 400; ++k) {
-    run(1);
-    if (row.recover != nullptr && k + 1 == row.recover_after) row.recover(cl);
-  }
+  while (n < 400) step();
   if (!row.holds) {
     EXPECT_EQ(c().state(), row.expect) << "a latched state was left without a reset: " << describe(*rt_);
     EXPECT_EQ(c().path().rate, 0.0);

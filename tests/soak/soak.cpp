@@ -8,7 +8,8 @@
 // awaited, the fault taken away and a reset sent (the cell must come back to JobLoaded).
 // Every `--sample-seconds` it prints one row: cycles and episodes so far, resident memory,
 // open file descriptors, the most telemetry samples waiting in the ring at one drain, and the
-// wall time of a cycle (controller + simulated cell) at the 50th, 99th and 100th percentile.
+// wall time of a cycle (controller + simulated cell) at the 50th, 99th and 100th percentile,
+// and the state the longest one began in.
 // At the end it compares the last row with the first after the warm-up runs (10): resident
 // memory may grow by at most --rss-bound-kib (default 2048: allocator slack, not a leak per
 // episode), the descriptors not at all, and no telemetry sample may have been dropped; exit 0
@@ -19,7 +20,7 @@
 #include "firmware/app/fw_config.hpp"
 #include "firmware/app/fw_runtime.hpp"
 #include "support/paper_job.hpp"
-#include "support/running_cell.hpp"
+#include "support/cell_staging.hpp"
 
 #include <unistd.h>
 
@@ -78,8 +79,8 @@ class Soak {
     const auto t0 = Clock::now();
     auto next_sample = t0;
     const auto end = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.minutes * 60.0));
-    std::printf("%8s %11s %8s %9s %4s %5s %9s %9s %9s  %s\n", "t [s]", "cycles", "episodes", "rss [KiB]", "fds",
-                "ring", "p50 [us]", "p99 [us]", "max [us]", "faults so far");
+    std::printf("%8s %11s %8s %9s %4s %5s %9s %9s %9s %-10s  %s\n", "t [s]", "cycles", "episodes", "rss [KiB]",
+                "fds", "ring", "p50 [us]", "p99 [us]", "max [us]", "max in", "faults so far");
     // The first runs are the warm-up: the allocator settles (each controller allocates its job
     // store and rings, about 75 MB, and frees them; glibc's heap reaches its plateau over the
     // first runs: +10.6 MB between the first run and the twenty-first in one measurement, then
@@ -100,7 +101,7 @@ class Soak {
         next_sample += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o_.sample_seconds));
       }
       if (now >= end) break;
-      if (!episode()) return 1;
+      episode();
     }
     const double t_end = std::chrono::duration<double>(Clock::now() - t0).count();
     if (t_end - last_row >= 1.0) sample(t_end);
@@ -123,10 +124,16 @@ class Soak {
  private:
   // One cycle, timed on the wall clock, telemetry drained as the comms thread would.
   void cycle() {
+    const State before = rt_->controller().state();
     const auto a = Clock::now();
     rt_->run_cycles(1);
     const auto b = Clock::now();
-    wall_ns_.push_back(std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count());
+    const std::int64_t ns = std::chrono::duration_cast<std::chrono::nanoseconds>(b - a).count();
+    wall_ns_.push_back(ns);
+    if (ns > max_ns_) {
+      max_ns_ = ns;
+      max_state_ = before;
+    }
     ++cycles_;
     TelemetrySample t;
     long n = 0;
@@ -150,7 +157,7 @@ class Soak {
     std::exit(1);
   }
 
-  bool episode() {
+  void episode() {
     ++episodes_;
     if (rt_) dropped_ += rt_->controller().telemetry_dropped();
     rt_.reset();
@@ -173,11 +180,11 @@ class Soak {
     ++fault_counts_[static_cast<int>(fault_)];
     if (fault_ == Fault::kNone) {
       if (!until(State::kDone, 40000)) fail("the clean job did not end");
-      return true;
+      return;
     }
     const int at = std::uniform_int_distribution<int>(200, 13000)(rng_);
     for (int k = 0; k < at && c.state() != State::kDone; ++k) cycle();
-    if (c.state() == State::kDone) return true;
+    if (c.state() == State::kDone) return;
     sim::SimCellBoard& b = *rt_->sim_board();
     switch (fault_) {
       case Fault::kEstopInput: b.set_estop_input(true); break;
@@ -194,17 +201,17 @@ class Soak {
       (void)c.post(Command{CommandKind::kResume, id++, 0});
       for (int k = 0; k < 200; ++k) cycle();
       if (latched()) fail("pause and resume latched a fault");
-      return true;
+      return;
     }
     if (fault_ == Fault::kStop) {
       for (int k = 0; k < 600; ++k) cycle();
       if (latched()) fail("a stop latched a fault");
-      return true;
+      return;
     }
     // The fault must latch; if the job ended first (a fault injected in its last cycles, where
     // a silent sensor is no longer watched), that is the run's end.
     for (int k = 0; k < 100 && !latched() && c.state() != State::kDone; ++k) cycle();
-    if (c.state() == State::kDone) return true;
+    if (c.state() == State::kDone) return;
     if (!latched()) fail("the fault did not latch within 100 cycles");
     for (int k = 0; k < 40; ++k) cycle();  // the 200 ms blackout, the stop along the path
     b.set_estop_input(false);
@@ -217,7 +224,6 @@ class Soak {
     } else {
       ++resets_refused_;
     }
-    return true;
   }
   static void set_drop(sim::SimCellBoard& b, double p) {
     for (int r = 0; r < b.robot_count(); ++r) {
@@ -242,13 +248,14 @@ class Soak {
     for (int k = 1; k < kFaultCount; ++k) {
       faults += std::string(k > 1 ? " " : "") + kFaultNames[k] + " " + std::to_string(fault_counts_[k]);
     }
-    std::printf("%8.0f %11llu %8llu %9ld %4ld %5ld %9.1f %9.1f %9.1f  clean %llu, %s\n", t,
+    std::printf("%8.0f %11llu %8llu %9ld %4ld %5ld %9.1f %9.1f %9.1f %-10s  clean %llu, %s\n", t,
                 static_cast<unsigned long long>(cycles_), static_cast<unsigned long long>(episodes_), rss_last_,
-                fds_last_, ring_max_, p50, p99, mx, static_cast<unsigned long long>(fault_counts_[0]),
-                faults.c_str());
+                fds_last_, ring_max_, p50, p99, mx, wall_ns_.empty() ? "-" : to_string(max_state_),
+                static_cast<unsigned long long>(fault_counts_[0]), faults.c_str());
     std::fflush(stdout);
     wall_ns_.clear();
     ring_max_ = 0;
+    max_ns_ = 0;
   }
 
   Options o_;
@@ -260,6 +267,8 @@ class Soak {
   std::uint64_t cycles_ = 0, episodes_ = 0, dropped_ = 0, resets_ok_ = 0, resets_refused_ = 0;
   std::uint64_t fault_counts_[kFaultCount] = {};
   long ring_max_ = 0, rss_last_ = 0, fds_last_ = 0;
+  std::int64_t max_ns_ = 0;  // the row's longest cycle and the state it began in
+  State max_state_ = State::kBoot;
 };
 
 bool number(const char* s, double& out) {

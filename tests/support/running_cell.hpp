@@ -7,7 +7,7 @@
 #include "common/files/data_paths.hpp"
 #include "firmware/app/fw_config.hpp"
 #include "firmware/app/fw_runtime.hpp"
-#include "common/job/job_view.hpp"
+#include "support/cell_staging.hpp"
 #include "support/paper_job.hpp"
 
 #include <gtest/gtest.h>
@@ -22,34 +22,6 @@
 namespace coweld::test {
 
 using namespace coweld::fw;  // FwRuntime, CellController, format_fault, kNoSlot
-
-/// "State (latched cause)".
-inline std::string describe(FwRuntime& rt) {
-  char buf[256];
-  format_fault(rt.controller().machine().latched_cause(), buf, sizeof buf);
-  return std::string(to_string(rt.controller().state())) + " (" + buf + ")";
-}
-
-/// Copies `bytes` into the store's staging slot and admits it; false with the reason in `why`.
-inline bool stage(FwRuntime& rt, const std::vector<std::uint8_t>& bytes, std::uint8_t& slot, std::string& why) {
-  slot = rt.store().staging_slot();
-  if (slot == kNoSlot) {
-    why = "no staging slot";
-    return false;
-  }
-  auto buf = rt.store().buffer(slot);
-  std::memcpy(buf.data(), bytes.data(), bytes.size());
-  JobView view;
-  const JobResult res = view.open(buf.first(bytes.size()));
-  if (!res.ok()) {
-    why = res.what();
-    return false;
-  }
-  char text[256] = {};
-  const bool ok = rt.controller().admit(slot, view, text, sizeof text);
-  why = text;
-  return ok;
-}
 
 class RunningCell : public ::testing::Test {
  protected:
